@@ -1,0 +1,311 @@
+//! The command line: `flexasm <command>`.
+
+mod run;
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use clap::{Parser, Subcommand, ValueEnum};
+
+use flexasm::error::{Error, Result};
+use flexasm::export::{self, ExportFormat};
+use flexasm::import::{self, InputKind};
+use flexasm::ontology::{self, Schema};
+use flexasm::query::{self, OutputFormat};
+use flexasm::store::AssemblySummary;
+use flexasm::KnowledgeBase;
+
+/// flexasm: CAD assemblies in, an OWL knowledge base and (later) validated robot programs out.
+#[derive(Parser, Debug)]
+#[command(name = "flexasm", version, about, long_about = None)]
+pub struct Cli {
+    /// Keep the knowledge base in this directory (needs the `rocksdb` build feature);
+    /// without it every command works on a fresh in-memory store.
+    #[arg(long, global = true, value_name = "DIR")]
+    store: Option<PathBuf>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Import assembly documents (.json, .yaml) or exported graphs (.owl, .ttl, .nt).
+    Import {
+        /// Files to import.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// Replace an assembly that is already in the store.
+        #[arg(long)]
+        replace: bool,
+    },
+    /// Write one assembly as OWL (RDF/XML), Turtle or N-Triples.
+    Export {
+        /// A document or graph to import first (omit with --store to export a stored assembly).
+        input: Option<PathBuf>,
+        /// The assembly to export (name or graph IRI); default: the only one in the store.
+        #[arg(long)]
+        assembly: Option<String>,
+        /// Output syntax.
+        #[arg(short, long, value_enum, default_value_t = ExportArg::Rdfxml)]
+        format: ExportArg,
+        /// Include the schema's axioms instead of importing it by IRI.
+        #[arg(long)]
+        standalone: bool,
+        /// Output file (default: standard output).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Also write catalog-v001.xml and assembly_base.owl beside the output, for Protégé.
+        #[arg(long, requires = "output")]
+        catalog: bool,
+    },
+    /// Run a SPARQL query: a file (e.g. queries/assembly_summary.rq) or inline text.
+    Query {
+        /// The query, or the path of a .rq file.
+        query: String,
+        /// Documents or graphs to import first.
+        inputs: Vec<PathBuf>,
+        /// Output format.
+        #[arg(short, long, value_enum, default_value_t = QueryArg::Table)]
+        format: QueryArg,
+    },
+    /// Check documents or graphs without Java: every import rule, and the graph against the schema.
+    Validate {
+        /// Files to check.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+    },
+    /// Batch: import, validate and export each input (files or directories); a summary at the end.
+    Run(run::RunArgs),
+    /// Print the assembly_base ontology (RDF/XML as written, or generated Turtle).
+    Ontology {
+        /// Output syntax.
+        #[arg(short, long, value_enum, default_value_t = ExportArg::Rdfxml)]
+        format: ExportArg,
+        /// Output file (default: standard output).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
+}
+
+/// `--format` of export-like commands.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum ExportArg {
+    Rdfxml,
+    Turtle,
+    Ntriples,
+}
+
+impl From<ExportArg> for ExportFormat {
+    fn from(a: ExportArg) -> Self {
+        match a {
+            ExportArg::Rdfxml => ExportFormat::RdfXml,
+            ExportArg::Turtle => ExportFormat::Turtle,
+            ExportArg::Ntriples => ExportFormat::NTriples,
+        }
+    }
+}
+
+/// `--format` of `query`.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum QueryArg {
+    Table,
+    Json,
+    Csv,
+    Tsv,
+    Xml,
+}
+
+impl From<QueryArg> for OutputFormat {
+    fn from(a: QueryArg) -> Self {
+        match a {
+            QueryArg::Table => OutputFormat::Table,
+            QueryArg::Json => OutputFormat::Json,
+            QueryArg::Csv => OutputFormat::Csv,
+            QueryArg::Tsv => OutputFormat::Tsv,
+            QueryArg::Xml => OutputFormat::Xml,
+        }
+    }
+}
+
+/// Runs the command line; returns the process exit code.
+pub fn main() -> i32 {
+    let cli = Cli::parse();
+    match execute(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e}");
+            1
+        }
+    }
+}
+
+fn open_store(dir: Option<&Path>) -> Result<KnowledgeBase> {
+    match dir {
+        None => KnowledgeBase::new(),
+        #[cfg(feature = "rocksdb")]
+        Some(d) => KnowledgeBase::open(d),
+        #[cfg(not(feature = "rocksdb"))]
+        Some(_) => Err(Error::Usage(
+            "--store needs the persistent store; rebuild with `cargo build --release --features rocksdb`".into(),
+        )),
+    }
+}
+
+fn execute(cli: Cli) -> Result<i32> {
+    let kb = open_store(cli.store.as_deref())?;
+    match cli.command {
+        Command::Import { inputs, replace } => {
+            let mut rows = Vec::new();
+            for input in &inputs {
+                let s = import::import_path(&kb, input, replace)?;
+                rows.push(summary_row(input, &s));
+            }
+            print!("{}", summary_table(&rows));
+            Ok(0)
+        }
+        Command::Export {
+            input,
+            assembly,
+            format,
+            standalone,
+            output,
+            catalog,
+        } => {
+            let imported = match &input {
+                Some(i) => Some(import::import_path(&kb, i, true)?),
+                None => None,
+            };
+            let graph = match (&assembly, &imported) {
+                (Some(a), _) => kb.resolve_assembly(a)?,
+                (None, Some(s)) => kb.resolve_assembly(&s.graph)?,
+                (None, None) => only_assembly(&kb)?,
+            };
+            let bytes = export::export(&kb, &graph, format.into(), standalone)?;
+            match &output {
+                Some(path) => {
+                    std::fs::write(path, &bytes).map_err(|e| Error::io(path, e))?;
+                    if catalog {
+                        let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+                        export::write_catalog(dir)?;
+                    }
+                }
+                None => std::io::stdout()
+                    .write_all(&bytes)
+                    .map_err(|e| Error::io("<stdout>", e))?,
+            }
+            Ok(0)
+        }
+        Command::Query { query: q, inputs, format } => {
+            for input in &inputs {
+                import::import_path(&kb, input, true)?;
+            }
+            let text = if q.ends_with(".rq") || Path::new(&q).is_file() {
+                std::fs::read_to_string(&q).map_err(|e| Error::io(&q, e))?
+            } else {
+                q
+            };
+            let stdout = std::io::stdout();
+            let mut out = stdout.lock();
+            query::run_query(&kb, &text, format.into(), &mut out)?;
+            Ok(0)
+        }
+        Command::Validate { inputs } => {
+            let mut failed = 0;
+            for input in &inputs {
+                match validate_file(input) {
+                    Ok(s) => println!("{}: ok ({} parts, {} relations, {} snapshots, {} triples)", input.display(), s.parts, s.relations, s.snapshots, s.triples),
+                    Err(e) => {
+                        failed += 1;
+                        eprintln!("{e}");
+                    }
+                }
+            }
+            if failed > 0 {
+                eprintln!("{failed} of {} inputs invalid", inputs.len());
+                Ok(1)
+            } else {
+                Ok(0)
+            }
+        }
+        Command::Run(args) => run::run(&kb, args),
+        Command::Ontology { format, output } => {
+            let bytes = match ExportFormat::from(format) {
+                ExportFormat::RdfXml => ontology::ASSEMBLY_BASE_OWL.as_bytes().to_vec(),
+                ExportFormat::Turtle => ontology::schema_turtle()?.into_bytes(),
+                ExportFormat::NTriples => ontology::serialize_sorted(
+                    ontology::schema_triples()?,
+                    ExportFormat::NTriples.rdf_format(),
+                    &[],
+                )?,
+            };
+            match output {
+                Some(p) => std::fs::write(&p, bytes).map_err(|e| Error::io(&p, e))?,
+                None => std::io::stdout().write_all(&bytes).map_err(|e| Error::io("<stdout>", e))?,
+            }
+            Ok(0)
+        }
+    }
+}
+
+fn only_assembly(kb: &KnowledgeBase) -> Result<oxigraph::model::NamedNode> {
+    let all = kb.assemblies()?;
+    match all.as_slice() {
+        [one] => kb.resolve_assembly(&one.graph),
+        [] => Err(Error::Usage("the store holds no assembly; give an input file".into())),
+        _ => Err(Error::Usage(format!(
+            "the store holds {} assemblies; pick one with --assembly NAME",
+            all.len()
+        ))),
+    }
+}
+
+/// Imports into a scratch store and checks the resulting graph against the schema.
+pub fn validate_file(input: &Path) -> Result<AssemblySummary> {
+    let kb = KnowledgeBase::new()?;
+    let summary = import::import_path(&kb, input, false)?;
+    check_stored(&kb, &summary)?;
+    Ok(summary)
+}
+
+/// Checks one stored assembly graph against the schema.
+pub fn check_stored(kb: &KnowledgeBase, summary: &AssemblySummary) -> Result<()> {
+    let graph = kb.resolve_assembly(&summary.graph)?;
+    let schema = Schema::from_triples(&ontology::schema_triples()?);
+    let findings = ontology::check_graph(&schema, &kb.graph_triples(&graph)?);
+    if findings.is_empty() {
+        Ok(())
+    } else {
+        Err(Error::Document {
+            file: summary.graph.clone().into(),
+            problems: findings
+                .into_iter()
+                .map(|f| flexasm::Problem::new(f.subject, f.message, "this is a flexasm bug if the input was a document; please report it"))
+                .collect(),
+        })
+    }
+}
+
+fn summary_row(input: &Path, s: &AssemblySummary) -> Vec<String> {
+    let kind = match import::input_kind(input) {
+        Ok(InputKind::Document) => "document",
+        Ok(InputKind::Rdf) => "graph",
+        Err(_) => "?",
+    };
+    vec![
+        input.display().to_string(),
+        kind.into(),
+        s.name.clone(),
+        s.parts.to_string(),
+        s.relations.to_string(),
+        s.snapshots.to_string(),
+        s.triples.to_string(),
+    ]
+}
+
+fn summary_table(rows: &[Vec<String>]) -> String {
+    let header: Vec<String> = ["input", "kind", "assembly", "parts", "relations", "snapshots", "triples"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    query::render_table(&header, rows)
+}

@@ -1,0 +1,176 @@
+//! `flexasm run`: the batch job. Each input is imported, validated and exported on its own; a
+//! failing input is reported and the others still complete.
+//!
+//! Later stages extend the job (plan, interpret, execute); each adds a column to the summary.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::Instant;
+
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use flexasm::error::{Error, Result};
+use flexasm::export::{self, ExportFormat};
+use flexasm::import;
+use flexasm::query::render_table;
+use flexasm::store::AssemblySummary;
+use flexasm::KnowledgeBase;
+
+/// Arguments of `flexasm run`.
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    /// Input files or directories (searched recursively for .json, .yaml, .yml, .owl, .ttl).
+    #[arg(required = true)]
+    inputs: Vec<PathBuf>,
+    /// Inputs processed in parallel.
+    #[arg(short, long, default_value_t = 1)]
+    jobs: usize,
+    /// Directory for the exported ontologies (with catalog-v001.xml for Protégé).
+    #[arg(short, long, default_value = "flexasm-out")]
+    out: PathBuf,
+    /// Export the schema's axioms into each file instead of importing it.
+    #[arg(long)]
+    standalone: bool,
+    /// No progress bar.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+/// What happened to one input.
+struct Outcome {
+    input: PathBuf,
+    result: Result<(AssemblySummary, PathBuf)>,
+    seconds: f64,
+}
+
+/// Expands directories into the supported files below them, sorted.
+fn expand(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> Result<()> {
+        let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
+            .map_err(|e| Error::io(dir, e))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .collect();
+        entries.sort();
+        for p in entries {
+            if p.is_dir() {
+                walk(&p, out)?;
+            } else if import::input_kind(&p).is_ok() {
+                out.push(p);
+            }
+        }
+        Ok(())
+    }
+    let mut out = Vec::new();
+    for i in inputs {
+        if i.is_dir() {
+            walk(i, &mut out)?;
+        } else {
+            out.push(i.clone());
+        }
+    }
+    Ok(out)
+}
+
+fn process(kb: &KnowledgeBase, input: &Path, args: &RunArgs) -> Result<(AssemblySummary, PathBuf)> {
+    let summary = import::import_path(kb, input, false)?;
+    super::check_stored(kb, &summary)?;
+    let graph = kb.resolve_assembly(&summary.graph)?;
+    let bytes = export::export(kb, &graph, ExportFormat::RdfXml, args.standalone)?;
+    let file = args.out.join(format!("{}.owl", summary.name));
+    std::fs::write(&file, bytes).map_err(|e| Error::io(&file, e))?;
+    Ok((summary, file))
+}
+
+/// Runs the batch; returns 1 if any input failed.
+pub fn run(kb: &KnowledgeBase, args: RunArgs) -> Result<i32> {
+    let inputs = expand(&args.inputs)?;
+    if inputs.is_empty() {
+        return Err(Error::Usage("no supported input files found".into()));
+    }
+    std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
+    if !args.standalone {
+        export::write_catalog(&args.out)?;
+    }
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(inputs.len() as u64)
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}")
+            .map_err(|e| Error::Usage(e.to_string()))?,
+    );
+    let next = AtomicUsize::new(0);
+    let outcomes = Mutex::new(Vec::new());
+    std::thread::scope(|scope| {
+        for _ in 0..args.jobs.max(1).min(inputs.len()) {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::SeqCst);
+                let Some(input) = inputs.get(i) else { break };
+                let start = Instant::now();
+                let result = process(kb, input, &args);
+                bar.set_message(input.display().to_string());
+                bar.inc(1);
+                outcomes.lock().expect("no panics while holding the lock").push((
+                    i,
+                    Outcome {
+                        input: input.clone(),
+                        result,
+                        seconds: start.elapsed().as_secs_f64(),
+                    },
+                ));
+            });
+        }
+    });
+    bar.finish_and_clear();
+    let mut outcomes = outcomes.into_inner().expect("threads joined");
+    outcomes.sort_by_key(|(i, _)| *i);
+    let header: Vec<String> = ["input", "assembly", "parts", "relations", "snapshots", "triples", "export", "seconds", "status"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let mut rows = Vec::new();
+    let mut failures = Vec::new();
+    for (_, o) in &outcomes {
+        let secs = format!("{:.3}", o.seconds);
+        match &o.result {
+            Ok((s, file)) => rows.push(vec![
+                o.input.display().to_string(),
+                s.name.clone(),
+                s.parts.to_string(),
+                s.relations.to_string(),
+                s.snapshots.to_string(),
+                s.triples.to_string(),
+                file.display().to_string(),
+                secs,
+                "ok".into(),
+            ]),
+            Err(e) => {
+                rows.push(vec![
+                    o.input.display().to_string(),
+                    "-".into(),
+                    "-".into(),
+                    "-".into(),
+                    "-".into(),
+                    "-".into(),
+                    "-".into(),
+                    secs,
+                    "FAILED".into(),
+                ]);
+                failures.push(e.to_string());
+            }
+        }
+    }
+    print!("{}", render_table(&header, &rows));
+    for f in &failures {
+        eprintln!("error: {f}");
+    }
+    println!(
+        "{} inputs ok, {} failed",
+        outcomes.len() - failures.len(),
+        failures.len()
+    );
+    Ok(if failures.is_empty() { 0 } else { 1 })
+}

@@ -1,0 +1,30 @@
+//! # flexasm
+//!
+//! A knowledge-base service for flexible robotic assembly: a CAD assembly goes in, an OWL
+//! knowledge base of its parts, relations and snapshots comes out, and (in later stages) an
+//! assembly plan, a dual-arm skill sequence and its execution in simulation.
+//!
+//! The modules read as the pipeline, each stage feeding the next:
+//!
+//! | stage | module | what it does |
+//! |---|---|---|
+//! | ontology | [`ontology`], [`vocab`] | the `assembly_base.owl` schema and its terms |
+//! | import | [`import`] | documents (JSON/YAML) and graphs (OWL/Turtle) in, every rule checked |
+//! | model | [`model`] | the resolved assembly, SI units, names resolved |
+//! | analyze | [`analyze`] | geometry: transforms, offsets, bounding boxes, contacts, mass |
+//! | store | [`store`] | the embedded oxigraph store, one named graph per assembly |
+//! | export | [`export`] | RDF/XML or Turtle of one assembly, deterministic |
+//! | query | [`query`] | SPARQL with table/JSON/CSV/TSV output |
+
+pub mod analyze;
+pub mod error;
+pub mod export;
+pub mod import;
+pub mod model;
+pub mod ontology;
+pub mod query;
+pub mod store;
+pub mod vocab;
+
+pub use error::{Error, Problem, Result};
+pub use store::KnowledgeBase;
