@@ -50,7 +50,11 @@ impl ExportFormat {
 }
 
 /// The triples an export of `graph` contains.
-pub fn export_triples(kb: &KnowledgeBase, graph: &NamedNode, standalone: bool) -> Result<Vec<Triple>> {
+pub fn export_triples(
+    kb: &KnowledgeBase,
+    graph: &NamedNode,
+    standalone: bool,
+) -> Result<Vec<Triple>> {
     let mut triples = kb.graph_triples(graph)?;
     if standalone {
         let imports = "http://www.w3.org/2002/07/owl#imports";
@@ -66,7 +70,12 @@ pub fn export_triples(kb: &KnowledgeBase, graph: &NamedNode, standalone: bool) -
 }
 
 /// Serialises one assembly graph.
-pub fn export(kb: &KnowledgeBase, graph: &NamedNode, format: ExportFormat, standalone: bool) -> Result<Vec<u8>> {
+pub fn export(
+    kb: &KnowledgeBase,
+    graph: &NamedNode,
+    format: ExportFormat,
+    standalone: bool,
+) -> Result<Vec<u8>> {
     let triples = export_triples(kb, graph, standalone)?;
     ontology::serialize_sorted(triples, format.rdf_format(), &[])
 }
@@ -91,8 +100,10 @@ pub fn write_catalog(dir: &Path) -> Result<()> {
         uri.push_attribute(("uri", schema_file));
         w.write_event(Event::Empty(uri)).map_err(xml)?;
     }
-    w.write_event(Event::End(BytesEnd::new("catalog"))).map_err(xml)?;
+    w.write_event(Event::End(BytesEnd::new("catalog")))
+        .map_err(xml)?;
     let mut bytes = w.into_inner();
     bytes.push(b'\n');
-    std::fs::write(dir.join("catalog-v001.xml"), bytes).map_err(|e| Error::io(dir.join("catalog-v001.xml"), e))
+    std::fs::write(dir.join("catalog-v001.xml"), bytes)
+        .map_err(|e| Error::io(dir.join("catalog-v001.xml"), e))
 }

@@ -33,7 +33,12 @@ pub enum OutputFormat {
 }
 
 /// Runs `sparql` on `kb` and writes the results to `out`.
-pub fn run_query(kb: &KnowledgeBase, sparql: &str, format: OutputFormat, out: &mut dyn Write) -> Result<()> {
+pub fn run_query(
+    kb: &KnowledgeBase,
+    sparql: &str,
+    format: OutputFormat,
+    out: &mut dyn Write,
+) -> Result<()> {
     let mut evaluator = SparqlEvaluator::new();
     for (p, iri) in PREFIXES {
         evaluator = evaluator
@@ -75,9 +80,14 @@ pub fn run_query(kb: &KnowledgeBase, sparql: &str, format: OutputFormat, out: &m
                     let header: Vec<String> = vars.iter().map(|v| v.as_str().to_string()).collect();
                     let body: Vec<Vec<String>> = rows
                         .iter()
-                        .map(|r| r.iter().map(|t| t.as_ref().map(short).unwrap_or_default()).collect())
+                        .map(|r| {
+                            r.iter()
+                                .map(|t| t.as_ref().map(short).unwrap_or_default())
+                                .collect()
+                        })
                         .collect();
-                    out.write_all(render_table(&header, &body).as_bytes()).map_err(io)
+                    out.write_all(render_table(&header, &body).as_bytes())
+                        .map_err(io)
                 }
                 Some(f) => {
                     let mut ser = QueryResultsSerializer::from_format(f)
@@ -101,7 +111,9 @@ pub fn run_query(kb: &KnowledgeBase, sparql: &str, format: OutputFormat, out: &m
                 .map_err(|e| Error::Sparql(e.to_string()))?;
             let mut ser = RdfSerializer::from_format(ExportFormat::Turtle.rdf_format());
             for (p, iri) in PREFIXES {
-                ser = ser.with_prefix(p, iri).map_err(|e| Error::Sparql(e.to_string()))?;
+                ser = ser
+                    .with_prefix(p, iri)
+                    .map_err(|e| Error::Sparql(e.to_string()))?;
             }
             let mut w = ser.for_writer(out);
             for t in &triples {
@@ -148,7 +160,9 @@ pub fn render_table(header: &[String], rows: &[Vec<String>]) -> String {
         s
     };
     let mut out = line(header);
-    out.push_str(&line(&widths.iter().map(|w| "-".repeat(*w)).collect::<Vec<_>>()));
+    out.push_str(&line(
+        &widths.iter().map(|w| "-".repeat(*w)).collect::<Vec<_>>(),
+    ));
     for r in rows {
         out.push_str(&line(r));
     }

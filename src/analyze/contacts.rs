@@ -41,7 +41,8 @@ pub fn contacts_bbox(asm: &Assembly, parts: &[usize], tolerance: f64) -> Vec<(us
             if b.min.x > a.max.x + tolerance {
                 break;
             }
-            let touches = (0..3).all(|k| a.min[k] <= b.max[k] + tolerance && b.min[k] <= a.max[k] + tolerance);
+            let touches = (0..3)
+                .all(|k| a.min[k] <= b.max[k] + tolerance && b.min[k] <= a.max[k] + tolerance);
             if touches {
                 out.push(((*pi).min(*pj), (*pi).max(*pj)));
             }

@@ -185,7 +185,10 @@ fn execute(cli: Cli) -> Result<i32> {
                 Some(path) => {
                     std::fs::write(path, &bytes).map_err(|e| Error::io(path, e))?;
                     if catalog {
-                        let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+                        let dir = path
+                            .parent()
+                            .filter(|p| !p.as_os_str().is_empty())
+                            .unwrap_or(Path::new("."));
                         export::write_catalog(dir)?;
                     }
                 }
@@ -195,7 +198,11 @@ fn execute(cli: Cli) -> Result<i32> {
             }
             Ok(0)
         }
-        Command::Query { query: q, inputs, format } => {
+        Command::Query {
+            query: q,
+            inputs,
+            format,
+        } => {
             for input in &inputs {
                 import::import_path(&kb, input, true)?;
             }
@@ -213,7 +220,14 @@ fn execute(cli: Cli) -> Result<i32> {
             let mut failed = 0;
             for input in &inputs {
                 match validate_file(input) {
-                    Ok(s) => println!("{}: ok ({} parts, {} relations, {} snapshots, {} triples)", input.display(), s.parts, s.relations, s.snapshots, s.triples),
+                    Ok(s) => println!(
+                        "{}: ok ({} parts, {} relations, {} snapshots, {} triples)",
+                        input.display(),
+                        s.parts,
+                        s.relations,
+                        s.snapshots,
+                        s.triples
+                    ),
                     Err(e) => {
                         failed += 1;
                         eprintln!("{e}");
@@ -240,7 +254,9 @@ fn execute(cli: Cli) -> Result<i32> {
             };
             match output {
                 Some(p) => std::fs::write(&p, bytes).map_err(|e| Error::io(&p, e))?,
-                None => std::io::stdout().write_all(&bytes).map_err(|e| Error::io("<stdout>", e))?,
+                None => std::io::stdout()
+                    .write_all(&bytes)
+                    .map_err(|e| Error::io("<stdout>", e))?,
             }
             Ok(0)
         }
@@ -251,7 +267,9 @@ fn only_assembly(kb: &KnowledgeBase) -> Result<oxigraph::model::NamedNode> {
     let all = kb.assemblies()?;
     match all.as_slice() {
         [one] => kb.resolve_assembly(&one.graph),
-        [] => Err(Error::Usage("the store holds no assembly; give an input file".into())),
+        [] => Err(Error::Usage(
+            "the store holds no assembly; give an input file".into(),
+        )),
         _ => Err(Error::Usage(format!(
             "the store holds {} assemblies; pick one with --assembly NAME",
             all.len()
@@ -279,7 +297,13 @@ pub fn check_stored(kb: &KnowledgeBase, summary: &AssemblySummary) -> Result<()>
             file: summary.graph.clone().into(),
             problems: findings
                 .into_iter()
-                .map(|f| flexasm::Problem::new(f.subject, f.message, "this is a flexasm bug if the input was a document; please report it"))
+                .map(|f| {
+                    flexasm::Problem::new(
+                        f.subject,
+                        f.message,
+                        "this is a flexasm bug if the input was a document; please report it",
+                    )
+                })
                 .collect(),
         })
     }
@@ -303,9 +327,17 @@ fn summary_row(input: &Path, s: &AssemblySummary) -> Vec<String> {
 }
 
 fn summary_table(rows: &[Vec<String>]) -> String {
-    let header: Vec<String> = ["input", "kind", "assembly", "parts", "relations", "snapshots", "triples"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    let header: Vec<String> = [
+        "input",
+        "kind",
+        "assembly",
+        "parts",
+        "relations",
+        "snapshots",
+        "triples",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
     query::render_table(&header, rows)
 }

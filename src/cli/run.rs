@@ -113,24 +113,37 @@ pub fn run(kb: &KnowledgeBase, args: RunArgs) -> Result<i32> {
                 let result = process(kb, input, &args);
                 bar.set_message(input.display().to_string());
                 bar.inc(1);
-                outcomes.lock().expect("no panics while holding the lock").push((
-                    i,
-                    Outcome {
-                        input: input.clone(),
-                        result,
-                        seconds: start.elapsed().as_secs_f64(),
-                    },
-                ));
+                outcomes
+                    .lock()
+                    .expect("no panics while holding the lock")
+                    .push((
+                        i,
+                        Outcome {
+                            input: input.clone(),
+                            result,
+                            seconds: start.elapsed().as_secs_f64(),
+                        },
+                    ));
             });
         }
     });
     bar.finish_and_clear();
     let mut outcomes = outcomes.into_inner().expect("threads joined");
     outcomes.sort_by_key(|(i, _)| *i);
-    let header: Vec<String> = ["input", "assembly", "parts", "relations", "snapshots", "triples", "export", "seconds", "status"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    let header: Vec<String> = [
+        "input",
+        "assembly",
+        "parts",
+        "relations",
+        "snapshots",
+        "triples",
+        "export",
+        "seconds",
+        "status",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
     let mut rows = Vec::new();
     let mut failures = Vec::new();
     for (_, o) in &outcomes {

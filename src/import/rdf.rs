@@ -62,7 +62,9 @@ pub fn prepare(path: &Path, triples: Vec<Triple>) -> Result<(NamedNode, Vec<Trip
             NamedOrBlankNode::BlankNode(b) => !schema_bnodes.contains(b.as_str()),
         })
         .collect();
-    let owl_ontology = Term::NamedNode(NamedNode::new_unchecked("http://www.w3.org/2002/07/owl#Ontology"));
+    let owl_ontology = Term::NamedNode(NamedNode::new_unchecked(
+        "http://www.w3.org/2002/07/owl#Ontology",
+    ));
     let ontologies: Vec<&NamedOrBlankNode> = data
         .iter()
         .filter(|t| t.predicate == rdf::TYPE && t.object == owl_ontology)
@@ -104,7 +106,13 @@ pub fn prepare(path: &Path, triples: Vec<Triple>) -> Result<(NamedNode, Vec<Trip
             file: path.to_path_buf(),
             problems: findings
                 .into_iter()
-                .map(|f| Problem::new(f.subject, f.message, "correct the triple to match assembly_base.owl"))
+                .map(|f| {
+                    Problem::new(
+                        f.subject,
+                        f.message,
+                        "correct the triple to match assembly_base.owl",
+                    )
+                })
                 .collect(),
         });
     }
@@ -119,7 +127,9 @@ fn schema_subjects_blank(triples: &[Triple], schema_onto: &NamedNode) -> HashSet
         changed = false;
         for t in triples {
             let from_schema = match &t.subject {
-                NamedOrBlankNode::NamedNode(n) => n.as_str().starts_with(vocab::NS) || n == schema_onto,
+                NamedOrBlankNode::NamedNode(n) => {
+                    n.as_str().starts_with(vocab::NS) || n == schema_onto
+                }
                 NamedOrBlankNode::BlankNode(b) => out.contains(b.as_str()),
             };
             let disjoint_axiom = matches!(&t.subject, NamedOrBlankNode::BlankNode(_))
@@ -139,10 +149,18 @@ fn schema_subjects_blank(triples: &[Triple], schema_onto: &NamedNode) -> HashSet
 }
 
 /// Imports an OWL/Turtle file as one assembly graph, atomically.
-pub fn import_rdf(kb: &KnowledgeBase, path: &Path, format: RdfFormat, replace: bool) -> Result<AssemblySummary> {
+pub fn import_rdf(
+    kb: &KnowledgeBase,
+    path: &Path,
+    format: RdfFormat,
+    replace: bool,
+) -> Result<AssemblySummary> {
     let triples = read_triples(path, format)?;
     let (graph, data) = prepare(path, triples)?;
-    let quads: Vec<Quad> = data.into_iter().map(|t| t.in_graph(graph.clone())).collect();
+    let quads: Vec<Quad> = data
+        .into_iter()
+        .map(|t| t.in_graph(graph.clone()))
+        .collect();
     kb.write_graph(&graph, &quads, replace)?;
     kb.summary(&graph)
 }

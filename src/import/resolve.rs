@@ -13,6 +13,8 @@ use crate::model::{self, Aabb, RelationKind, Shape, Surface};
 
 /// Default contact gap: 0.2 mm, whatever the document's unit.
 pub const DEFAULT_CONTACT_TOLERANCE: f64 = 0.0002;
+/// Lengths beyond this (metres) are a unit mistake, not a workcell.
+const MAX_LENGTH: f64 = 1.0e4;
 /// Tolerance on a quaternion's norm.
 const UNIT_TOLERANCE: f64 = 1e-6;
 
@@ -61,7 +63,11 @@ pub fn parse_relation_name(name: &str) -> Result<RelationName, String> {
         if !looks_like_suffix {
             break;
         }
-        let key = if t.starts_with('G') && t != "G" { "G" } else { t };
+        let key = if t.starts_with('G') && t != "G" {
+            "G"
+        } else {
+            t
+        };
         if !seen.insert(key.to_string()) {
             return Err(format!("suffix _{t} repeats a suffix already given"));
         }
@@ -70,7 +76,11 @@ pub fn parse_relation_name(name: &str) -> Result<RelationName, String> {
             "NS" => out.not_screw = true,
             _ if t.starts_with('G') => match t[1..].parse::<u32>() {
                 Ok(n) if n > 0 => out.group = Some(n),
-                _ => return Err(format!("suffix _{t} is not a group: write _G<n> with n ≥ 1")),
+                _ => {
+                    return Err(format!(
+                        "suffix _{t} is not a group: write _G<n> with n ≥ 1"
+                    ))
+                }
             },
             _ => return Err(format!("unknown suffix _{t}")),
         }
@@ -103,7 +113,12 @@ struct Resolver {
 }
 
 impl Resolver {
-    fn fail(&mut self, path: impl Into<String>, message: impl Into<String>, fix: impl Into<String>) {
+    fn fail(
+        &mut self,
+        path: impl Into<String>,
+        message: impl Into<String>,
+        fix: impl Into<String>,
+    ) {
         self.problems.push(Problem::new(path, message, fix));
     }
 
@@ -121,8 +136,15 @@ impl Resolver {
     }
 
     fn point(&mut self, path: &str, v: [f64; 3]) -> Point3<f64> {
-        self.finite(path, &v);
-        Point3::from(Vector3::from(v) * self.scale)
+        let p = Point3::from(Vector3::from(v) * self.scale);
+        if self.finite(path, &v) && p.coords.amax() > MAX_LENGTH {
+            self.fail(
+                path,
+                format!("{:?} is more than {MAX_LENGTH} m from the origin", v),
+                "check `length_unit` (\"m\" or \"mm\") and the value",
+            );
+        }
+        p
     }
 
     fn pose(&mut self, path: &str, p: &PoseDoc) -> Isometry3<f64> {
@@ -189,7 +211,11 @@ impl Resolver {
             );
         }
         let valid_name = !doc.name.is_empty()
-            && doc.name.chars().next().is_some_and(|c| c.is_ascii_alphanumeric())
+            && doc
+                .name
+                .chars()
+                .next()
+                .is_some_and(|c| c.is_ascii_alphanumeric())
             && doc
                 .name
                 .chars()
@@ -217,7 +243,11 @@ impl Resolver {
             self.positive("density", d, "density");
         }
         if doc.parts.is_empty() {
-            self.fail("parts", "the assembly has no parts", "list at least one part");
+            self.fail(
+                "parts",
+                "the assembly has no parts",
+                "list at least one part",
+            );
         }
         let parts: Vec<model::Part> = doc
             .parts
@@ -293,7 +323,9 @@ impl Resolver {
             .map(|(k, g)| self.pose(&format!("{path}.alternative_grasps[{k}]"), g))
             .collect();
         let shape = p.shape.as_ref().and_then(|s| self.shape(&path, s));
-        let mass = p.mass.map(|m| self.positive(&format!("{path}.mass"), m, "mass"));
+        let mass = p
+            .mass
+            .map(|m| self.positive(&format!("{path}.mass"), m, "mass"));
         let explicit_com = p
             .center_of_mass
             .map(|c| self.point(&format!("{path}.center_of_mass"), c));
@@ -315,11 +347,7 @@ impl Resolver {
             .unwrap_or_else(Point3::origin);
         let grasp = match &p.grasp {
             Some(g) => self.pose(&format!("{path}.grasp"), g),
-            None => Isometry3::translation(
-                center_of_mass.x,
-                center_of_mass.y,
-                center_of_mass.z,
-            ),
+            None => Isometry3::translation(center_of_mass.x, center_of_mass.y, center_of_mass.z),
         };
         model::Part {
             name: p.name.clone(),
@@ -518,7 +546,10 @@ impl Resolver {
         if name.not_screw && kind != RelationKind::Rigid {
             self.fail(
                 format!("{path}.name"),
-                format!("_NS on a {} relation: only rigid joints are screws", kind.name()),
+                format!(
+                    "_NS on a {} relation: only rigid joints are screws",
+                    kind.name()
+                ),
                 "remove the _NS suffix",
             );
         }

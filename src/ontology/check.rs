@@ -44,7 +44,8 @@ const ALLOWED_PREDICATES: [&str; 6] = [
 pub fn valid_lexical(datatype: &str, lexical: &str) -> bool {
     match datatype {
         d if d == xsd::DOUBLE.as_str() => {
-            matches!(lexical, "INF" | "-INF" | "NaN") || (lexical.parse::<f64>().is_ok() && !lexical.contains(['i', 'n', 'I', 'N']))
+            matches!(lexical, "INF" | "-INF" | "NaN")
+                || (lexical.parse::<f64>().is_ok() && !lexical.contains(['i', 'n', 'I', 'N']))
         }
         d if d == xsd::BOOLEAN.as_str() => matches!(lexical, "true" | "false" | "1" | "0"),
         d if d == xsd::INTEGER.as_str() => {
@@ -107,7 +108,10 @@ pub fn check_graph(schema: &Schema, triples: &[Triple]) -> Vec<Finding> {
                     if schema.classes.contains(c.as_str())
                         || c.as_str() == format!("{OWL}NamedIndividual")
                         || c.as_str() == format!("{OWL}Ontology") => {}
-                other => fail(&t.subject, format!("typed with {other}, which the schema does not declare as a class")),
+                other => fail(
+                    &t.subject,
+                    format!("typed with {other}, which the schema does not declare as a class"),
+                ),
             }
             continue;
         }
@@ -120,17 +124,32 @@ pub fn check_graph(schema: &Schema, triples: &[Triple]) -> Vec<Finding> {
                             _ => unreachable!(),
                         });
                         if !is_a(&obj, std::slice::from_ref(range)) {
-                            fail(&t.subject, format!("value {} of <{p}> is not typed as <{range}>", t.object));
+                            fail(
+                                &t.subject,
+                                format!("value {} of <{p}> is not typed as <{range}>", t.object),
+                            );
                         }
                     }
                 }
-                other => fail(&t.subject, format!("<{p}> is an object property but has the value {other}")),
+                other => fail(
+                    &t.subject,
+                    format!("<{p}> is an object property but has the value {other}"),
+                ),
             }
             if !decl.domain.is_empty() && !is_a(&t.subject, &decl.domain) {
-                fail(&t.subject, format!("uses <{p}> but is not of its domain ({})", decl.domain.join(" or ")));
+                fail(
+                    &t.subject,
+                    format!(
+                        "uses <{p}> but is not of its domain ({})",
+                        decl.domain.join(" or ")
+                    ),
+                );
             }
             if decl.functional {
-                values.entry((t.subject.to_string(), p.into())).or_default().insert(t.object.to_string());
+                values
+                    .entry((t.subject.to_string(), p.into()))
+                    .or_default()
+                    .insert(t.object.to_string());
             }
         } else if let Some(decl) = schema.data_properties.get(p) {
             match &t.object {
@@ -138,22 +157,45 @@ pub fn check_graph(schema: &Schema, triples: &[Triple]) -> Vec<Finding> {
                     let dt = l.datatype().as_str();
                     let range = decl.range.as_deref().unwrap_or(dt);
                     if dt != range {
-                        fail(&t.subject, format!("value {l} of <{p}> is not of its datatype <{range}>"));
+                        fail(
+                            &t.subject,
+                            format!("value {l} of <{p}> is not of its datatype <{range}>"),
+                        );
                     } else if !valid_lexical(dt, l.value()) {
-                        fail(&t.subject, format!("value {l} of <{p}> is not a valid <{dt}> literal"));
+                        fail(
+                            &t.subject,
+                            format!("value {l} of <{p}> is not a valid <{dt}> literal"),
+                        );
                     }
                 }
-                other => fail(&t.subject, format!("<{p}> is a data property but has the value {other}")),
+                other => fail(
+                    &t.subject,
+                    format!("<{p}> is a data property but has the value {other}"),
+                ),
             }
             if !decl.domain.is_empty() && !is_a(&t.subject, &decl.domain) {
-                fail(&t.subject, format!("uses <{p}> but is not of its domain ({})", decl.domain.join(" or ")));
+                fail(
+                    &t.subject,
+                    format!(
+                        "uses <{p}> but is not of its domain ({})",
+                        decl.domain.join(" or ")
+                    ),
+                );
             }
             if decl.functional {
-                values.entry((t.subject.to_string(), p.into())).or_default().insert(t.object.to_string());
+                values
+                    .entry((t.subject.to_string(), p.into()))
+                    .or_default()
+                    .insert(t.object.to_string());
             }
         } else if !ALLOWED_PREDICATES.contains(&p) && !schema.annotation_properties.contains(p) {
-            fail(&t.subject, format!("uses <{p}>, which the schema does not declare"));
-        } else if (t.predicate == rdfs::LABEL || t.predicate == rdfs::COMMENT) && !matches!(t.object, Term::Literal(_)) {
+            fail(
+                &t.subject,
+                format!("uses <{p}>, which the schema does not declare"),
+            );
+        } else if (t.predicate == rdfs::LABEL || t.predicate == rdfs::COMMENT)
+            && !matches!(t.object, Term::Literal(_))
+        {
             fail(&t.subject, format!("<{p}> must be a literal"));
         }
     }

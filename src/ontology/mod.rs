@@ -64,10 +64,16 @@ pub fn serialize_sorted(
     let mut graph: Graph = triples.into_iter().collect();
     graph.canonicalize(oxigraph::model::dataset::CanonicalizationAlgorithm::Unstable);
     let mut sorted: Vec<Triple> = graph.iter().map(|t| t.into_owned()).collect();
+    // Per subject: its class first (RDF/XML then writes `<fa:Part rdf:about=..>`), then
+    // owl:NamedIndividual, then the other triples.
     sorted.sort_by_cached_key(|t| {
+        let is_type = t.predicate.as_str() == "http://www.w3.org/1999/02/22-rdf-syntax-ns#type";
+        let named_individual =
+            t.object.to_string() == "<http://www.w3.org/2002/07/owl#NamedIndividual>";
         (
             t.subject.to_string(),
-            t.predicate.as_str() != "http://www.w3.org/1999/02/22-rdf-syntax-ns#type",
+            !is_type,
+            named_individual,
             t.predicate.to_string(),
             t.object.to_string(),
         )
@@ -80,7 +86,8 @@ pub fn serialize_sorted(
     }
     let mut w = ser.for_writer(Vec::new());
     for t in &sorted {
-        w.serialize_triple(t).map_err(|e| Error::Store(e.to_string()))?;
+        w.serialize_triple(t)
+            .map_err(|e| Error::Store(e.to_string()))?;
     }
     w.finish().map_err(|e| Error::Store(e.to_string()))
 }

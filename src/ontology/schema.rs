@@ -84,7 +84,9 @@ impl Schema {
         };
         for t in triples {
             let NamedOrBlankNode::NamedNode(subj) = &t.subject else {
-                if t.predicate == rdf::TYPE && t.object.to_string() == format!("<{OWL}AllDisjointClasses>") {
+                if t.predicate == rdf::TYPE
+                    && t.object.to_string() == format!("<{OWL}AllDisjointClasses>")
+                {
                     if let Some(m) = objects(&t.subject, &format!("{OWL}members")).first() {
                         s.disjoint.push(list(m));
                     }
@@ -93,7 +95,9 @@ impl Schema {
             };
             let iri = subj.as_str().to_string();
             if t.predicate == rdf::TYPE {
-                let Term::NamedNode(ty) = &t.object else { continue };
+                let Term::NamedNode(ty) = &t.object else {
+                    continue;
+                };
                 let ty = ty.as_str();
                 let decl = || {
                     let mut d = PropertyDecl {

@@ -89,7 +89,12 @@ impl KnowledgeBase {
     /// Analyses and writes a resolved assembly in one transaction.
     ///
     /// Fails, leaving the store unchanged, if the assembly's graph exists and `replace` is false.
-    pub fn insert_assembly(&self, asm: &Assembly, density: f64, replace: bool) -> Result<AssemblySummary> {
+    pub fn insert_assembly(
+        &self,
+        asm: &Assembly,
+        density: f64,
+        replace: bool,
+    ) -> Result<AssemblySummary> {
         let analysis: Analysis = analyze::analyze(asm, density);
         let quads = assembly_quads(asm, &analysis);
         let iris = AssemblyIris::new(&asm.name);
@@ -143,7 +148,12 @@ impl KnowledgeBase {
     /// The triples of one graph.
     pub fn graph_triples(&self, graph: &NamedNode) -> Result<Vec<Triple>> {
         self.store
-            .quads_for_pattern(None, None, None, Some(GraphNameRef::NamedNode(graph.as_ref())))
+            .quads_for_pattern(
+                None,
+                None,
+                None,
+                Some(GraphNameRef::NamedNode(graph.as_ref())),
+            )
             .map(|q| Ok(Triple::from(q?)))
             .collect()
     }
@@ -151,7 +161,10 @@ impl KnowledgeBase {
     /// Counts what one assembly graph holds.
     pub fn summary(&self, graph: &NamedNode) -> Result<AssemblySummary> {
         let mut summary = AssemblySummary {
-            name: graph.as_str().trim_start_matches(vocab::DATA_NS).to_string(),
+            name: graph
+                .as_str()
+                .trim_start_matches(vocab::DATA_NS)
+                .to_string(),
             graph: graph.as_str().to_string(),
             parts: 0,
             relations: 0,

@@ -95,7 +95,13 @@ impl Writer {
         self.double(&ori, fa::QW, q.w);
     }
 
-    fn linked_pose(&mut self, owner: &NamedNode, p: NamedNodeRef<'_>, suffix: &str, pose: &Isometry3<f64>) {
+    fn linked_pose(
+        &mut self,
+        owner: &NamedNode,
+        p: NamedNodeRef<'_>,
+        suffix: &str,
+        pose: &Isometry3<f64>,
+    ) {
         let node = child_of(owner, suffix);
         self.add(owner, p, node.clone());
         self.pose(&node, pose);
@@ -136,7 +142,12 @@ pub fn assembly_quads(asm: &Assembly, analysis: &Analysis) -> Vec<Quad> {
         }
         w.linked_pose(s, fa::HAS_GRASP_POSE, "grasp", &g.grasp_about_com);
         for (k, alt) in g.alternative_grasps_about_com.iter().enumerate() {
-            w.linked_pose(s, fa::HAS_ALTERNATIVE_GRASP_POSE, &format!("grasp-{}", k + 2), alt);
+            w.linked_pose(
+                s,
+                fa::HAS_ALTERNATIVE_GRASP_POSE,
+                &format!("grasp-{}", k + 2),
+                alt,
+            );
         }
         let com = child_of(s, "center-of-mass");
         w.add(s, fa::HAS_CENTER_OF_MASS, com.clone());
@@ -148,7 +159,10 @@ pub fn assembly_quads(asm: &Assembly, analysis: &Analysis) -> Vec<Quad> {
             let n = child_of(s, "inertia");
             w.add(s, fa::HAS_INERTIA, n.clone());
             w.individual(&n, fa::INERTIA_TENSOR);
-            for (prop, v) in [fa::IXX, fa::IYY, fa::IZZ, fa::IXY, fa::IXZ, fa::IYZ].into_iter().zip(t) {
+            for (prop, v) in [fa::IXX, fa::IYY, fa::IZZ, fa::IXY, fa::IXZ, fa::IYZ]
+                .into_iter()
+                .zip(t)
+            {
                 w.double(&n, prop, v);
             }
         }
@@ -159,7 +173,11 @@ pub fn assembly_quads(asm: &Assembly, analysis: &Analysis) -> Vec<Quad> {
             shape_quads(&mut w, s, shape);
         }
     }
-    let relation_iris: Vec<NamedNode> = asm.relations.iter().map(|r| iris.relation(&r.name)).collect();
+    let relation_iris: Vec<NamedNode> = asm
+        .relations
+        .iter()
+        .map(|r| iris.relation(&r.name))
+        .collect();
     for (i, r) in asm.relations.iter().enumerate() {
         let s = &relation_iris[i];
         let g = &analysis.relations[i];
@@ -217,7 +235,10 @@ pub fn assembly_quads(asm: &Assembly, analysis: &Analysis) -> Vec<Quad> {
             w.individual(n, fa::CONNECTION);
             w.label(
                 n,
-                &format!("{} → {} ({})", asm.parts[c.parent].name, asm.parts[c.child].name, snap.name),
+                &format!(
+                    "{} → {} ({})",
+                    asm.parts[c.parent].name, asm.parts[c.child].name, snap.name
+                ),
             );
             w.add(n, fa::HAS_PARENT, part_iris[c.parent].clone());
             w.add(n, fa::HAS_CHILD, part_iris[c.child].clone());

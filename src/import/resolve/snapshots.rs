@@ -31,11 +31,18 @@ impl Resolver {
         for (i, sd) in doc.snapshots.iter().enumerate() {
             let path = format!("snapshots[{i}]");
             if sd.name.trim().is_empty() {
-                self.fail(format!("{path}.name"), "snapshot name is empty", "name the snapshot");
+                self.fail(
+                    format!("{path}.name"),
+                    "snapshot name is empty",
+                    "name the snapshot",
+                );
             } else if let Some(first) = by_name.get(sd.name.as_str()) {
                 self.fail(
                     format!("{path}.name"),
-                    format!("duplicate snapshot name `{}` (first at snapshots[{first}])", sd.name),
+                    format!(
+                        "duplicate snapshot name `{}` (first at snapshots[{first}])",
+                        sd.name
+                    ),
                     "give every snapshot a unique name",
                 );
             }
@@ -111,7 +118,14 @@ impl Resolver {
                 (parts, relations)
             }
         };
-        self.apply(path, "parts", &mut part_list, &sd.add_parts, &sd.remove_parts, part_index);
+        self.apply(
+            path,
+            "parts",
+            &mut part_list,
+            &sd.add_parts,
+            &sd.remove_parts,
+            part_index,
+        );
         self.apply(
             path,
             "relations",
@@ -171,7 +185,10 @@ impl Resolver {
                 }
                 None => self.fail(
                     format!("{path}.remove_{what}"),
-                    format!("removes {singular} `{}` that the extended snapshot lacks", name_of(index, i)),
+                    format!(
+                        "removes {singular} `{}` that the extended snapshot lacks",
+                        name_of(index, i)
+                    ),
                     "remove only what the extended snapshot has",
                 ),
             }
@@ -180,7 +197,10 @@ impl Resolver {
             if list.contains(&i) {
                 self.fail(
                     format!("{path}.add_{what}"),
-                    format!("adds {singular} `{}` that the snapshot already has", name_of(index, i)),
+                    format!(
+                        "adds {singular} `{}` that the snapshot already has",
+                        name_of(index, i)
+                    ),
                     "add only what is new in this snapshot",
                 );
             } else {
@@ -208,7 +228,10 @@ impl Resolver {
                             "relation `{}` is active but its {role} `{}` is not in snapshot `{}`",
                             r.name, parts[p].name, s.name
                         ),
-                        format!("add `{}` to the snapshot's parts or remove the relation", parts[p].name),
+                        format!(
+                            "add `{}` to the snapshot's parts or remove the relation",
+                            parts[p].name
+                        ),
                     );
                 }
             }
