@@ -7,7 +7,7 @@
 use std::io::Write;
 
 use oxigraph::io::RdfSerializer;
-use oxigraph::model::{Term, Triple};
+use oxigraph::model::{GraphName, NamedNode, Term, Triple};
 use oxigraph::sparql::results::{QueryResultsFormat, QueryResultsSerializer};
 use oxigraph::sparql::{QueryResults, SparqlEvaluator};
 
@@ -32,10 +32,21 @@ pub enum OutputFormat {
     Xml,
 }
 
+/// What a query's default graph is.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub enum Scope {
+    /// The union of all graphs, so `?p a fa:Part` finds parts of every assembly.
+    #[default]
+    Union,
+    /// One assembly's graph, the way the per-assembly queries in `queries/` are written.
+    Graph(NamedNode),
+}
+
 /// Runs `sparql` on `kb` and writes the results to `out`.
 pub fn run_query(
     kb: &KnowledgeBase,
     sparql: &str,
+    scope: &Scope,
     format: OutputFormat,
     out: &mut dyn Write,
 ) -> Result<()> {
@@ -45,9 +56,16 @@ pub fn run_query(
             .with_prefix(p, iri)
             .map_err(|e| Error::Sparql(e.to_string()))?;
     }
-    let results = evaluator
+    let mut prepared = evaluator
         .parse_query(sparql)
-        .map_err(|e| Error::Sparql(format!("{e}; correct the query syntax")))?
+        .map_err(|e| Error::Sparql(format!("{e}; correct the query syntax")))?;
+    match scope {
+        Scope::Union => prepared.dataset_mut().set_default_graph_as_union(),
+        Scope::Graph(g) => prepared
+            .dataset_mut()
+            .set_default_graph(vec![GraphName::NamedNode(g.clone())]),
+    }
+    let results = prepared
         .on_store(kb.store())
         .execute()
         .map_err(|e| Error::Sparql(e.to_string()))?;

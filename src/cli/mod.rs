@@ -64,6 +64,9 @@ enum Command {
         query: String,
         /// Documents or graphs to import first.
         inputs: Vec<PathBuf>,
+        /// Make this assembly's graph the default graph (default: the union of all graphs).
+        #[arg(long)]
+        assembly: Option<String>,
         /// Output format.
         #[arg(short, long, value_enum, default_value_t = QueryArg::Table)]
         format: QueryArg,
@@ -213,7 +216,11 @@ fn execute(cli: Cli) -> Result<i32> {
             };
             let stdout = std::io::stdout();
             let mut out = stdout.lock();
-            query::run_query(&kb, &text, format.into(), &mut out)?;
+            let scope = match &assembly {
+                Some(a) => query::Scope::Graph(kb.resolve_assembly(a)?),
+                None => query::Scope::Union,
+            };
+            query::run_query(&kb, &text, &scope, format.into(), &mut out)?;
             Ok(0)
         }
         Command::Validate { inputs } => {
