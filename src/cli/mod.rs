@@ -204,6 +204,7 @@ fn execute(cli: Cli) -> Result<i32> {
         Command::Query {
             query: q,
             inputs,
+            assembly,
             format,
         } => {
             for input in &inputs {
