@@ -153,3 +153,12 @@ fn turtle_copy_is_generated_from_the_rdfxml_source() {
         "ontologies/assembly_base.ttl is stale: run `cargo run -- ontology -f turtle -o ontologies/assembly_base.ttl`"
     );
 }
+
+#[test]
+fn the_documentation_lists_every_term() {
+    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/ontology.md")).unwrap();
+    for term in vocab::ALL {
+        let local = term.as_str().trim_start_matches(vocab::NS);
+        assert!(doc.contains(&format!("| `fa:{local}` |")), "docs/ontology.md has no row for fa:{local}");
+    }
+}

@@ -8,6 +8,8 @@
 mod contacts;
 mod mass;
 
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+
 use nalgebra::{Isometry3, Matrix3, Point3, Unit, Vector3};
 
 use crate::model::{Aabb, Assembly, Shape};
@@ -144,42 +146,40 @@ pub fn analyze(asm: &Assembly, density: f64) -> Analysis {
 /// Groups a snapshot's relations into connections, one per (parent, child) pair.
 fn connections(asm: &Assembly, relations: &[usize]) -> Vec<Connection> {
     let mut out: Vec<Connection> = Vec::new();
+    let mut by_pair: HashMap<(usize, usize), usize> = HashMap::new();
     for &ri in relations {
         let r = &asm.relations[ri];
-        match out
-            .iter_mut()
-            .find(|c| c.parent == r.parent && c.child == r.child)
-        {
-            Some(c) => c.relations.push(ri),
-            None => out.push(Connection {
+        let next = out.len();
+        let k = *by_pair.entry((r.parent, r.child)).or_insert(next);
+        if k == next {
+            out.push(Connection {
                 parent: r.parent,
                 child: r.child,
-                relations: vec![ri],
+                relations: Vec::new(),
                 related: Vec::new(),
                 inside: None,
-            }),
+            });
+        }
+        out[k].relations.push(ri);
+    }
+    // Multi-contact group → the connections holding a relation of it.
+    let mut groups: BTreeMap<u32, BTreeSet<usize>> = BTreeMap::new();
+    for (i, c) in out.iter().enumerate() {
+        for &r in &c.relations {
+            if let Some(g) = asm.relations[r].group {
+                groups.entry(g).or_default().insert(i);
+            }
         }
     }
-    let groups: Vec<Vec<u32>> = out
-        .iter()
-        .map(|c| {
-            let mut g: Vec<u32> = c
-                .relations
-                .iter()
-                .filter_map(|&r| asm.relations[r].group)
-                .collect();
-            g.dedup();
-            g
-        })
-        .collect();
-    for i in 0..out.len() {
-        out[i].related = (0..out.len())
-            .filter(|&j| j != i && groups[j].iter().any(|g| groups[i].contains(g)))
-            .collect();
-        out[i].inside = out[i]
-            .relations
-            .iter()
-            .find_map(|&r| asm.relations[r].inside);
+    for members in groups.values() {
+        for &i in members {
+            let mut related: BTreeSet<usize> = out[i].related.iter().copied().collect();
+            related.extend(members.iter().copied().filter(|&j| j != i));
+            out[i].related = related.into_iter().collect();
+        }
+    }
+    for c in &mut out {
+        c.inside = c.relations.iter().find_map(|&r| asm.relations[r].inside);
     }
     out
 }

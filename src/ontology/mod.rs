@@ -7,7 +7,7 @@ mod check;
 mod schema;
 
 use oxigraph::io::{RdfFormat, RdfParser, RdfSerializer};
-use oxigraph::model::{Graph, GraphName, NamedNode, Quad, Triple};
+use oxigraph::model::{Graph, GraphName, NamedNode, Quad, Term, Triple};
 
 pub use check::{check_graph, Finding};
 pub use schema::Schema;
@@ -61,23 +61,18 @@ pub fn serialize_sorted(
     format: RdfFormat,
     extra_prefixes: &[(&str, &str)],
 ) -> Result<Vec<u8>> {
-    let mut graph: Graph = triples.into_iter().collect();
-    graph.canonicalize(oxigraph::model::dataset::CanonicalizationAlgorithm::Unstable);
-    let mut sorted: Vec<Triple> = graph.iter().map(|t| t.into_owned()).collect();
-    // Per subject: its class first (RDF/XML then writes `<fa:Part rdf:about=..>`), then
-    // owl:NamedIndividual, then the other triples.
-    sorted.sort_by_cached_key(|t| {
-        let is_type = t.predicate.as_str() == "http://www.w3.org/1999/02/22-rdf-syntax-ns#type";
-        let named_individual =
-            t.object.to_string() == "<http://www.w3.org/2002/07/owl#NamedIndividual>";
-        (
-            t.subject.to_string(),
-            !is_type,
-            named_individual,
-            t.predicate.to_string(),
-            t.object.to_string(),
-        )
-    });
+    let mut sorted: Vec<Triple> = triples.into_iter().collect();
+    let blank = sorted
+        .iter()
+        .any(|t| t.subject.is_blank_node() || t.object.is_blank_node());
+    if blank {
+        // Parsers name blank nodes at random; canonical labels make the output reproducible.
+        let mut graph: Graph = sorted.into_iter().collect();
+        graph.canonicalize(oxigraph::model::dataset::CanonicalizationAlgorithm::Unstable);
+        sorted = graph.iter().map(|t| t.into_owned()).collect();
+    }
+    sorted.sort_unstable_by(triple_order);
+    sorted.dedup();
     let mut ser = RdfSerializer::from_format(format);
     for (p, iri) in PREFIXES.iter().chain(extra_prefixes) {
         ser = ser
@@ -90,6 +85,40 @@ pub fn serialize_sorted(
             .map_err(|e| Error::Store(e.to_string()))?;
     }
     w.finish().map_err(|e| Error::Store(e.to_string()))
+}
+
+const RDF_TYPE: &str = "http://www.w3.org/1999/02/22-rdf-syntax-ns#type";
+const NAMED_INDIVIDUAL: &str = "http://www.w3.org/2002/07/owl#NamedIndividual";
+
+/// Output order: by subject; per subject its class first (RDF/XML then writes
+/// `<fa:Part rdf:about=..>`), then `owl:NamedIndividual`, then the other triples by predicate
+/// and object. Compares borrowed strings only: this runs on millions of triples.
+fn triple_order(a: &Triple, b: &Triple) -> std::cmp::Ordering {
+    fn subject(t: &Triple) -> (bool, &str) {
+        match &t.subject {
+            oxigraph::model::NamedOrBlankNode::NamedNode(n) => (false, n.as_str()),
+            oxigraph::model::NamedOrBlankNode::BlankNode(b) => (true, b.as_str()),
+        }
+    }
+    fn object(t: &Term) -> (u8, &str, &str, &str) {
+        match t {
+            Term::NamedNode(n) => (0, n.as_str(), "", ""),
+            Term::BlankNode(b) => (1, b.as_str(), "", ""),
+            Term::Literal(l) => (2, l.value(), l.datatype().as_str(), l.language().unwrap_or("")),
+            #[allow(unreachable_patterns)]
+            _ => (3, "", "", ""),
+        }
+    }
+    let rank = |t: &Triple| {
+        let is_type = t.predicate.as_str() == RDF_TYPE;
+        let ni = matches!(&t.object, Term::NamedNode(n) if n.as_str() == NAMED_INDIVIDUAL);
+        (!is_type, ni)
+    };
+    subject(a)
+        .cmp(&subject(b))
+        .then_with(|| rank(a).cmp(&rank(b)))
+        .then_with(|| a.predicate.as_str().cmp(b.predicate.as_str()))
+        .then_with(|| object(&a.object).cmp(&object(&b.object)))
 }
 
 /// The schema as Turtle, as committed in `ontologies/assembly_base.ttl`.

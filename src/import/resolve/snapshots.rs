@@ -1,6 +1,6 @@
 //! Resolving the snapshot list: full lists or changes from an earlier snapshot.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 use super::Resolver;
 use crate::import::document::{Document, PlanStrategy, SnapshotDoc};
@@ -150,9 +150,10 @@ impl Resolver {
         what: &str,
     ) -> Vec<usize> {
         let mut out = Vec::new();
+        let mut seen = HashSet::new();
         for (k, n) in names.iter().enumerate() {
             match index.get(n) {
-                Some(&i) if out.contains(&i) => self.fail(
+                Some(&i) if !seen.insert(i) => self.fail(
                     format!("{path}[{k}]"),
                     format!("{what} `{n}` is listed twice"),
                     "list it once",
@@ -178,23 +179,25 @@ impl Resolver {
         index: &HashMap<String, usize>,
     ) {
         let singular = what.trim_end_matches('s');
-        for i in self.names(&format!("{path}.remove_{what}"), remove, index, singular) {
-            match list.iter().position(|x| *x == i) {
-                Some(pos) => {
-                    list.remove(pos);
-                }
-                None => self.fail(
+        let removed = self.names(&format!("{path}.remove_{what}"), remove, index, singular);
+        let present: HashSet<usize> = list.iter().copied().collect();
+        for &i in &removed {
+            if !present.contains(&i) {
+                self.fail(
                     format!("{path}.remove_{what}"),
                     format!(
                         "removes {singular} `{}` that the extended snapshot lacks",
                         name_of(index, i)
                     ),
                     "remove only what the extended snapshot has",
-                ),
+                );
             }
         }
+        let removed: HashSet<usize> = removed.into_iter().collect();
+        list.retain(|i| !removed.contains(i));
+        let mut present: HashSet<usize> = list.iter().copied().collect();
         for i in self.names(&format!("{path}.add_{what}"), add, index, singular) {
-            if list.contains(&i) {
+            if !present.insert(i) {
                 self.fail(
                     format!("{path}.add_{what}"),
                     format!(
@@ -218,10 +221,11 @@ impl Resolver {
         relations: &[Option<model::Relation>],
     ) {
         let label = if path.is_empty() { "snapshots" } else { path };
+        let present: HashSet<usize> = s.parts.iter().copied().collect();
         for &ri in &s.relations {
             let Some(r) = &relations[ri] else { continue };
             for (role, p) in [("child", r.child), ("parent", r.parent)] {
-                if !s.parts.contains(&p) {
+                if !present.contains(&p) {
                     self.fail(
                         label,
                         format!(
