@@ -37,7 +37,10 @@ fn generate(n: usize) -> Value {
     let mut first_snapshot_relations = Vec::new();
     for b in 0..blocks {
         let (stack, level) = (b / 3, b % 3);
-        let (x, y) = ((stack % side) as f64 * pitch + 15.0, (stack / side) as f64 * pitch + 15.0);
+        let (x, y) = (
+            (stack % side) as f64 * pitch + 15.0,
+            (stack / side) as f64 * pitch + 15.0,
+        );
         let z = 10.0 + level as f64 * 20.0 + 10.0;
         let name = format!("Block:{}", b + 1);
         parts.push(json!({
@@ -48,7 +51,10 @@ fn generate(n: usize) -> Value {
             "initial_pose": {"position": [extent + 50.0 + (b % 100) as f64 * 25.0, (b / 100) as f64 * 25.0, 10.0]}
         }));
         let (parent, parent_point) = if level == 0 {
-            ("Base:1".to_string(), [x - extent / 2.0, y - extent / 2.0, 5.0])
+            (
+                "Base:1".to_string(),
+                [x - extent / 2.0, y - extent / 2.0, 5.0],
+            )
         } else {
             (format!("Block:{b}"), [0.0, 0.0, 10.0])
         };
@@ -134,11 +140,19 @@ fn main() {
         return;
     }
     // `cargo bench` passes `--bench`; any other argument filters sizes.
-    let only: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
-    println!("| parts | triples | RDF/XML MB | import s (median) | export s (median) | peak RSS MiB |");
+    let only: Vec<usize> = std::env::args()
+        .skip(1)
+        .filter_map(|a| a.parse().ok())
+        .collect();
+    println!(
+        "| parts | triples | RDF/XML MB | import s (median) | export s (median) | peak RSS MiB |"
+    );
     println!("|---:|---:|---:|---:|---:|---:|");
     let me = std::env::current_exe().unwrap();
-    for n in SIZES.into_iter().filter(|n| only.is_empty() || only.contains(n)) {
+    for n in SIZES
+        .into_iter()
+        .filter(|n| only.is_empty() || only.contains(n))
+    {
         let status = Command::new(&me)
             .env("FLEXASM_BENCH_SIZE", n.to_string())
             .status()

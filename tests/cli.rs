@@ -48,12 +48,19 @@ fn validate_reports_ok_and_errors_with_exit_codes() {
     assert!(out.contains("switch.json: ok"), "{out}");
     let dir = tmp("validate");
     let bad = dir.join("bad.json");
-    let doc = std::fs::read_to_string(SWITCH).unwrap().replacen("\"grounded\": true", "\"grounded\": false", 1);
+    let doc = std::fs::read_to_string(SWITCH).unwrap().replacen(
+        "\"grounded\": true",
+        "\"grounded\": false",
+        1,
+    );
     std::fs::write(&bad, doc).unwrap();
     let o = flexasm(&["validate", SWITCH, bad.to_str().unwrap()]);
     let (out, err) = text(&o);
     assert_eq!(o.status.code(), Some(1), "{out}{err}");
-    assert!(err.contains("bad.json") && err.contains("no grounded part"), "{err}");
+    assert!(
+        err.contains("bad.json") && err.contains("no grounded part"),
+        "{err}"
+    );
     assert!(err.contains("1 of 2 inputs invalid"), "{err}");
 }
 
@@ -65,14 +72,23 @@ fn export_writes_owl_turtle_and_a_protege_catalog() {
     assert!(o.status.success(), "{:?}", text(&o));
     let body = std::fs::read_to_string(&owl).unwrap();
     assert!(body.starts_with("<?xml"), "not RDF/XML");
-    assert!(body.contains("owl:imports"), "individual exports import the schema");
+    assert!(
+        body.contains("owl:imports"),
+        "individual exports import the schema"
+    );
     let catalog = std::fs::read_to_string(dir.join("catalog-v001.xml")).unwrap();
-    assert!(catalog.contains("uri=\"assembly_base.owl\"") && catalog.contains("https://flexasm.org/ontology/assembly_base"));
+    assert!(
+        catalog.contains("uri=\"assembly_base.owl\"")
+            && catalog.contains("https://flexasm.org/ontology/assembly_base")
+    );
     assert!(dir.join("assembly_base.owl").is_file());
     let o = flexasm(&["export", SWITCH, "-f", "turtle", "--standalone"]);
     let (out, _) = text(&o);
     assert!(out.contains("@prefix fa:") && !out.contains("owl:imports"));
-    assert!(out.contains("owl:AllDisjointClasses"), "standalone carries the schema axioms");
+    assert!(
+        out.contains("owl:AllDisjointClasses"),
+        "standalone carries the schema axioms"
+    );
 }
 
 #[test]
@@ -92,14 +108,42 @@ fn query_in_every_output_format() {
         assert!(out.contains(needle), "{format}: {out}");
         assert!(out.contains("Case:1"), "{format}: {out}");
     }
-    let o = flexasm(&["query", "queries/assembly_summary.rq", SWITCH, BDU, "--assembly", "switch", "-f", "csv"]);
+    let o = flexasm(&[
+        "query",
+        "queries/assembly_summary.rq",
+        SWITCH,
+        BDU,
+        "--assembly",
+        "switch",
+        "-f",
+        "csv",
+    ]);
     let (out, err) = text(&o);
     assert!(o.status.success(), "{err}");
-    assert_eq!(out, "parts,relations,snapshots\r\n3,2,1\r\n", "the switch has 3 parts, 2 relations");
-    let o = flexasm(&["query", "SELECT (COUNT(?p) AS ?n) { ?p a fa:Part }", SWITCH, BDU, "-f", "csv"]);
+    assert_eq!(
+        out, "parts,relations,snapshots\r\n3,2,1\r\n",
+        "the switch has 3 parts, 2 relations"
+    );
+    let o = flexasm(&[
+        "query",
+        "SELECT (COUNT(?p) AS ?n) { ?p a fa:Part }",
+        SWITCH,
+        BDU,
+        "-f",
+        "csv",
+    ]);
     let (out, _) = text(&o);
-    assert!(!out.contains("n\r\n3\r\n"), "the union default graph sees both assemblies: {out}");
-    let o = flexasm(&["query", "SELECT ?x { ?x ?y ?z }", SWITCH, "--assembly", "nonesuch"]);
+    assert!(
+        !out.contains("n\r\n3\r\n"),
+        "the union default graph sees both assemblies: {out}"
+    );
+    let o = flexasm(&[
+        "query",
+        "SELECT ?x { ?x ?y ?z }",
+        SWITCH,
+        "--assembly",
+        "nonesuch",
+    ]);
     assert!(!o.status.success() && text(&o).1.contains("no assembly `nonesuch`"));
     let o = flexasm(&["query", "SELEKT nothing", SWITCH]);
     let (_, err) = text(&o);
@@ -115,10 +159,21 @@ fn run_batch_completes_others_when_one_fails() {
     std::fs::copy(BDU, inputs.join("b_bdu.json")).unwrap();
     std::fs::write(inputs.join("c_broken.json"), "{ not json").unwrap();
     let out_dir = dir.join("out");
-    let o = flexasm(&["run", inputs.to_str().unwrap(), "--jobs", "2", "-q", "--out", out_dir.to_str().unwrap()]);
+    let o = flexasm(&[
+        "run",
+        inputs.to_str().unwrap(),
+        "--jobs",
+        "2",
+        "-q",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
     let (out, err) = text(&o);
     assert_eq!(o.status.code(), Some(1), "{out}{err}");
-    assert!(out.contains("FAILED") && out.contains("2 inputs ok, 1 failed"), "{out}");
+    assert!(
+        out.contains("FAILED") && out.contains("2 inputs ok, 1 failed"),
+        "{out}"
+    );
     assert!(err.contains("c_broken.json"), "{err}");
     assert!(out_dir.join("switch.owl").is_file() && out_dir.join("bdu.owl").is_file());
     assert!(out_dir.join("catalog-v001.xml").is_file());
@@ -131,16 +186,25 @@ fn import_prints_a_summary_and_refuses_unknown_kinds() {
     let o = flexasm(&["import", SWITCH, BDU]);
     let (out, err) = text(&o);
     assert!(o.status.success(), "{err}");
-    assert!(out.contains("switch") && out.contains("bdu") && out.contains("snapshots"), "{out}");
+    assert!(
+        out.contains("switch") && out.contains("bdu") && out.contains("snapshots"),
+        "{out}"
+    );
     let o = flexasm(&["import", "Cargo.toml"]);
     let (_, err) = text(&o);
-    assert!(!o.status.success() && err.contains("unknown input kind"), "{err}");
+    assert!(
+        !o.status.success() && err.contains("unknown input kind"),
+        "{err}"
+    );
 }
 
 #[test]
 fn ontology_command_prints_the_committed_turtle() {
     let o = flexasm(&["ontology", "-f", "turtle"]);
-    let committed = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("ontologies/assembly_base.ttl")).unwrap();
+    let committed = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("ontologies/assembly_base.ttl"),
+    )
+    .unwrap();
     assert_eq!(text(&o).0, committed);
 }
 
@@ -149,5 +213,8 @@ fn ontology_command_prints_the_committed_turtle() {
 fn store_dir_without_the_feature_says_how_to_get_it() {
     let o = flexasm(&["--store", "/tmp/x", "import", SWITCH]);
     let (_, err) = text(&o);
-    assert!(!o.status.success() && err.contains("--features rocksdb"), "{err}");
+    assert!(
+        !o.status.success() && err.contains("--features rocksdb"),
+        "{err}"
+    );
 }

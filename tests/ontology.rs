@@ -156,9 +156,13 @@ fn turtle_copy_is_generated_from_the_rdfxml_source() {
 
 #[test]
 fn the_documentation_lists_every_term() {
-    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/ontology.md")).unwrap();
+    let doc =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/ontology.md")).unwrap();
     for term in vocab::ALL {
         let local = term.as_str().trim_start_matches(vocab::NS);
-        assert!(doc.contains(&format!("| `fa:{local}` |")), "docs/ontology.md has no row for fa:{local}");
+        assert!(
+            doc.contains(&format!("| `fa:{local}` |")),
+            "docs/ontology.md has no row for fa:{local}"
+        );
     }
 }

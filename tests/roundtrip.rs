@@ -39,8 +39,18 @@ fn all_thesis_examples_are_present() {
         .iter()
         .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
         .collect();
-    for expected in ["switch", "perfume", "clutch_outer", "clutch_inner", "blockworld", "bdu"] {
-        assert!(names.iter().any(|n| n == expected), "fixtures/thesis/{expected}.json is missing");
+    for expected in [
+        "switch",
+        "perfume",
+        "clutch_outer",
+        "clutch_inner",
+        "blockworld",
+        "bdu",
+    ] {
+        assert!(
+            names.iter().any(|n| n == expected),
+            "fixtures/thesis/{expected}.json is missing"
+        );
     }
 }
 
@@ -50,7 +60,11 @@ fn export_then_import_is_isomorphic_for_every_fixture_and_format() {
         let kb = KnowledgeBase::new().unwrap();
         let summary = import_path(&kb, &fixture, false).unwrap();
         let original = canonical(&kb, &summary.graph);
-        assert!(original.len() > 100, "{}: suspiciously small graph", fixture.display());
+        assert!(
+            original.len() > 100,
+            "{}: suspiciously small graph",
+            fixture.display()
+        );
         let graph = kb.resolve_assembly(&summary.graph).unwrap();
         for (format, standalone) in [
             (ExportFormat::RdfXml, false),
@@ -62,7 +76,11 @@ fn export_then_import_is_isomorphic_for_every_fixture_and_format() {
             let name = format!(
                 "{}-{}.{}",
                 summary.name,
-                if standalone { "standalone" } else { "individuals" },
+                if standalone {
+                    "standalone"
+                } else {
+                    "individuals"
+                },
                 format.extension()
             );
             let file = tmp(&name);
@@ -72,13 +90,26 @@ fn export_then_import_is_isomorphic_for_every_fixture_and_format() {
                 .unwrap_or_else(|e| panic!("re-import of {name} failed: {e}"));
             assert_eq!(back.graph, summary.graph);
             let reread = canonical(&kb2, &back.graph);
-            let missing: Vec<String> = original.iter().filter(|t| !reread.contains(*t)).map(|t| t.to_string()).take(3).collect();
-            let extra: Vec<String> = reread.iter().filter(|t| !original.contains(*t)).map(|t| t.to_string()).take(3).collect();
+            let missing: Vec<String> = original
+                .iter()
+                .filter(|t| !reread.contains(*t))
+                .map(|t| t.to_string())
+                .take(3)
+                .collect();
+            let extra: Vec<String> = reread
+                .iter()
+                .filter(|t| !original.contains(*t))
+                .map(|t| t.to_string())
+                .take(3)
+                .collect();
             assert!(
                 missing.is_empty() && extra.is_empty(),
                 "{name}: not isomorphic; missing {missing:?}, extra {extra:?}"
             );
-            assert_eq!((back.parts, back.relations, back.snapshots), (summary.parts, summary.relations, summary.snapshots));
+            assert_eq!(
+                (back.parts, back.relations, back.snapshots),
+                (summary.parts, summary.relations, summary.snapshots)
+            );
         }
     }
 }
@@ -95,7 +126,11 @@ fn exports_are_byte_identical_across_runs() {
                 export(&kb, &g, ExportFormat::Turtle, true).unwrap(),
             )
         };
-        assert!(run() == run(), "{}: export differs between runs", fixture.display());
+        assert!(
+            run() == run(),
+            "{}: export differs between runs",
+            fixture.display()
+        );
     }
 }
 
@@ -113,6 +148,11 @@ fn several_assemblies_live_side_by_side() {
     for (fixture, s) in &imported {
         let alone = KnowledgeBase::new().unwrap();
         import_path(&alone, fixture, false).unwrap();
-        assert_eq!(canonical(&kb, &s.graph), canonical(&alone, &s.graph), "{}: graphs interfere", s.name);
+        assert_eq!(
+            canonical(&kb, &s.graph),
+            canonical(&alone, &s.graph),
+            "{}: graphs interfere",
+            s.name
+        );
     }
 }

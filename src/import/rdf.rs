@@ -99,6 +99,16 @@ pub fn prepare(path: &Path, triples: Vec<Triple>) -> Result<(NamedNode, Vec<Trip
             ))
         }
     };
+    // A stored assembly graph always imports the schema (a standalone export inlined it instead).
+    let mut data = data;
+    let imports = Triple::new(
+        graph.clone(),
+        NamedNode::new_unchecked("http://www.w3.org/2002/07/owl#imports"),
+        schema_onto.clone(),
+    );
+    if !data.contains(&imports) {
+        data.push(imports);
+    }
     let schema = Schema::from_triples(&schema_triples);
     let findings = ontology::check_graph(&schema, &data);
     if !findings.is_empty() {

@@ -104,7 +104,12 @@ fn triple_order(a: &Triple, b: &Triple) -> std::cmp::Ordering {
         match t {
             Term::NamedNode(n) => (0, n.as_str(), "", ""),
             Term::BlankNode(b) => (1, b.as_str(), "", ""),
-            Term::Literal(l) => (2, l.value(), l.datatype().as_str(), l.language().unwrap_or("")),
+            Term::Literal(l) => (
+                2,
+                l.value(),
+                l.datatype().as_str(),
+                l.language().unwrap_or(""),
+            ),
             #[allow(unreachable_patterns)]
             _ => (3, "", "", ""),
         }
