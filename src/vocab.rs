@@ -181,6 +181,8 @@ terms! {
     INSTANCE_INDEX = "instanceIndex";
     /// The mass in kilograms.
     MASS = "mass";
+    /// The 1-based position of the part or relation in the CAD document, the order the CAD tool lists them in; algorithms that need a stable tie-break use it.
+    DECLARATION_INDEX = "declarationIndex";
     /// True if the connection differs from its counterpart in the previous snapshot (Alg. 5.10).
     IS_CHANGED = "isChanged";
     /// For a multi-contact connection: true if the parent lies inside the deformable child (e.g. a pulley inside a belt).

@@ -135,6 +135,7 @@ pub fn assembly_quads(asm: &Assembly, analysis: &Analysis) -> Vec<Quad> {
         w.label(s, &p.name);
         w.string(s, fa::COMPONENT_NAME, &p.component);
         w.integer(s, fa::INSTANCE_INDEX, p.index.into());
+        w.integer(s, fa::DECLARATION_INDEX, i as i64 + 1);
         w.boolean(s, fa::IS_GROUNDED, p.grounded);
         w.linked_pose(s, fa::HAS_FINAL_POSE, "final-pose", &p.pose);
         if let Some(ip) = &p.initial_pose {
@@ -184,6 +185,7 @@ pub fn assembly_quads(asm: &Assembly, analysis: &Analysis) -> Vec<Quad> {
         w.add(&a, fa::DECLARES_RELATION, s.clone());
         w.individual(s, r.kind.class());
         w.label(s, &r.name);
+        w.integer(s, fa::DECLARATION_INDEX, i as i64 + 1);
         w.add(s, fa::HAS_PARENT, part_iris[r.parent].clone());
         w.add(s, fa::HAS_CHILD, part_iris[r.child].clone());
         w.double(s, fa::OFFSET, g.offset);
