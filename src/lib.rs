@@ -22,6 +22,7 @@ pub mod export;
 pub mod import;
 pub mod model;
 pub mod ontology;
+pub mod plan;
 pub mod query;
 pub mod store;
 pub mod vocab;

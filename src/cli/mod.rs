@@ -71,6 +71,17 @@ enum Command {
         #[arg(short, long, value_enum, default_value_t = QueryArg::Table)]
         format: QueryArg,
     },
+    /// Derive the assembly plan (thesis Sec. 5.1.4), store it, and print its action table.
+    Plan {
+        /// A document or graph to import first (omit with --store to plan a stored assembly).
+        input: Option<PathBuf>,
+        /// The assembly to plan (name or graph IRI); default: the only one in the store.
+        #[arg(long)]
+        assembly: Option<String>,
+        /// Output format.
+        #[arg(short, long, value_enum, default_value_t = TableArg::Table)]
+        format: TableArg,
+    },
     /// Check documents or graphs without Java: every import rule, and the graph against the schema.
     Validate {
         /// Files to check.
@@ -106,6 +117,14 @@ impl From<ExportArg> for ExportFormat {
             ExportArg::Ntriples => ExportFormat::NTriples,
         }
     }
+}
+
+/// `--format` of commands printing a table.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum TableArg {
+    Table,
+    Json,
+    Csv,
 }
 
 /// `--format` of `query`.
@@ -174,15 +193,7 @@ fn execute(cli: Cli) -> Result<i32> {
             output,
             catalog,
         } => {
-            let imported = match &input {
-                Some(i) => Some(import::import_path(&kb, i, true)?),
-                None => None,
-            };
-            let graph = match (&assembly, &imported) {
-                (Some(a), _) => kb.resolve_assembly(a)?,
-                (None, Some(s)) => kb.resolve_assembly(&s.graph)?,
-                (None, None) => only_assembly(&kb)?,
-            };
+            let graph = pick_assembly(&kb, input.as_deref(), assembly.as_deref())?;
             let bytes = export::export(&kb, &graph, format.into(), standalone)?;
             match &output {
                 Some(path) => {
@@ -222,6 +233,17 @@ fn execute(cli: Cli) -> Result<i32> {
                 None => query::Scope::Union,
             };
             query::run_query(&kb, &text, &scope, format.into(), &mut out)?;
+            Ok(0)
+        }
+        Command::Plan {
+            input,
+            assembly,
+            format,
+        } => {
+            let graph = pick_assembly(&kb, input.as_deref(), assembly.as_deref())?;
+            let plan = flexasm::plan::plan_assembly(&kb, &graph)?;
+            let stdout = std::io::stdout();
+            print_plan(&plan, format, &mut stdout.lock())?;
             Ok(0)
         }
         Command::Validate { inputs } => {
@@ -267,6 +289,52 @@ fn execute(cli: Cli) -> Result<i32> {
                     .map_err(|e| Error::io("<stdout>", e))?,
             }
             Ok(0)
+        }
+    }
+}
+
+/// Imports `input` if given, then picks `--assembly`, the imported one, or the only one.
+fn pick_assembly(
+    kb: &KnowledgeBase,
+    input: Option<&Path>,
+    assembly: Option<&str>,
+) -> Result<oxigraph::model::NamedNode> {
+    let imported = match input {
+        Some(i) => Some(import::import_path(kb, i, true)?),
+        None => None,
+    };
+    match (assembly, &imported) {
+        (Some(a), _) => kb.resolve_assembly(a),
+        (None, Some(s)) => kb.resolve_assembly(&s.graph),
+        (None, None) => only_assembly(kb),
+    }
+}
+
+/// Prints a plan's action table in the thesis's columns.
+pub fn print_plan(plan: &flexasm::plan::Plan, format: TableArg, out: &mut dyn Write) -> Result<()> {
+    use flexasm::plan::{cells, COLUMNS};
+    let io = |e: std::io::Error| Error::io("<stdout>", e);
+    match format {
+        TableArg::Table => {
+            let header: Vec<String> = COLUMNS.iter().map(|c| c.to_string()).collect();
+            let rows: Vec<Vec<String>> = plan.actions.iter().map(|a| cells(a).to_vec()).collect();
+            out.write_all(query::render_table(&header, &rows).as_bytes())
+                .map_err(io)
+        }
+        TableArg::Json => {
+            serde_json::to_writer_pretty(&mut *out, &plan.actions)
+                .map_err(|e| Error::Usage(e.to_string()))?;
+            writeln!(out).map_err(io)
+        }
+        TableArg::Csv => {
+            let mut w = csv::Writer::from_writer(out);
+            w.write_record(COLUMNS)
+                .map_err(|e| Error::Usage(e.to_string()))?;
+            for a in &plan.actions {
+                w.write_record(cells(a))
+                    .map_err(|e| Error::Usage(e.to_string()))?;
+            }
+            w.flush().map_err(io)
         }
     }
 }
