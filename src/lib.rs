@@ -19,6 +19,7 @@
 pub mod analyze;
 pub mod error;
 pub mod export;
+pub mod graph;
 pub mod import;
 pub mod model;
 pub mod ontology;

@@ -82,6 +82,17 @@ enum Command {
         #[arg(short, long, value_enum, default_value_t = TableArg::Table)]
         format: TableArg,
     },
+    /// Draw each snapshot's connection graph as DOT and SVG (parents → children).
+    Graph {
+        /// A document or graph to import first (omit with --store to draw a stored assembly).
+        input: Option<PathBuf>,
+        /// The assembly to draw (name or graph IRI); default: the only one in the store.
+        #[arg(long)]
+        assembly: Option<String>,
+        /// Directory for `<assembly>-snapshot-<k>.dot` and `.svg`.
+        #[arg(short, long, default_value = "flexasm-out")]
+        out: PathBuf,
+    },
     /// Check documents or graphs without Java: every import rule, and the graph against the schema.
     Validate {
         /// Files to check.
@@ -244,6 +255,30 @@ fn execute(cli: Cli) -> Result<i32> {
             let plan = flexasm::plan::plan_assembly(&kb, &graph)?;
             let stdout = std::io::stdout();
             print_plan(&plan, format, &mut stdout.lock())?;
+            Ok(0)
+        }
+        Command::Graph {
+            input,
+            assembly,
+            out,
+        } => {
+            let graph = pick_assembly(&kb, input.as_deref(), assembly.as_deref())?;
+            let name = graph
+                .as_str()
+                .rsplit('/')
+                .next()
+                .unwrap_or("assembly")
+                .to_string();
+            std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, e))?;
+            for g in flexasm::graph::snapshot_graphs(&kb, &graph)? {
+                let stem = out.join(format!("{name}-snapshot-{}", g.index));
+                let dot = stem.with_extension("dot");
+                std::fs::write(&dot, &g.dot).map_err(|e| Error::io(&dot, e))?;
+                let svg = stem.with_extension("svg");
+                std::fs::write(&svg, flexasm::graph::render_svg(&g.dot)?)
+                    .map_err(|e| Error::io(&svg, e))?;
+                println!("{} {}", dot.display(), svg.display());
+            }
             Ok(0)
         }
         Command::Validate { inputs } => {

@@ -1,7 +1,7 @@
-//! `flexasm run`: the batch job. Each input is imported, validated and exported on its own; a
-//! failing input is reported and the others still complete.
+//! `flexasm run`: the batch job. Each input is imported, planned, validated and exported on its
+//! own; a failing input is reported and the others still complete.
 //!
-//! Later stages extend the job (plan, interpret, execute); each adds a column to the summary.
+//! Later stages extend the job (interpret, execute); each adds a column to the summary.
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -41,7 +41,7 @@ pub struct RunArgs {
 /// What happened to one input.
 struct Outcome {
     input: PathBuf,
-    result: Result<(AssemblySummary, PathBuf)>,
+    result: Result<(AssemblySummary, usize, PathBuf)>,
     seconds: f64,
 }
 
@@ -73,14 +73,20 @@ fn expand(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
     Ok(out)
 }
 
-fn process(kb: &KnowledgeBase, input: &Path, args: &RunArgs) -> Result<(AssemblySummary, PathBuf)> {
+fn process(
+    kb: &KnowledgeBase,
+    input: &Path,
+    args: &RunArgs,
+) -> Result<(AssemblySummary, usize, PathBuf)> {
     let summary = import::import_path(kb, input, false)?;
-    super::check_stored(kb, &summary)?;
     let graph = kb.resolve_assembly(&summary.graph)?;
+    let plan = flexasm::plan::plan_assembly(kb, &graph)?;
+    let summary = kb.summary(&graph)?;
+    super::check_stored(kb, &summary)?;
     let bytes = export::export(kb, &graph, ExportFormat::RdfXml, args.standalone)?;
     let file = args.out.join(format!("{}.owl", summary.name));
     std::fs::write(&file, bytes).map_err(|e| Error::io(&file, e))?;
-    Ok((summary, file))
+    Ok((summary, plan.actions.len(), file))
 }
 
 /// Runs the batch; returns 1 if any input failed.
@@ -136,6 +142,7 @@ pub fn run(kb: &KnowledgeBase, args: RunArgs) -> Result<i32> {
         "parts",
         "relations",
         "snapshots",
+        "actions",
         "triples",
         "export",
         "seconds",
@@ -149,12 +156,13 @@ pub fn run(kb: &KnowledgeBase, args: RunArgs) -> Result<i32> {
     for (_, o) in &outcomes {
         let secs = format!("{:.3}", o.seconds);
         match &o.result {
-            Ok((s, file)) => rows.push(vec![
+            Ok((s, actions, file)) => rows.push(vec![
                 o.input.display().to_string(),
                 s.name.clone(),
                 s.parts.to_string(),
                 s.relations.to_string(),
                 s.snapshots.to_string(),
+                actions.to_string(),
                 s.triples.to_string(),
                 file.display().to_string(),
                 secs,
@@ -163,6 +171,7 @@ pub fn run(kb: &KnowledgeBase, args: RunArgs) -> Result<i32> {
             Err(e) => {
                 rows.push(vec![
                     o.input.display().to_string(),
+                    "-".into(),
                     "-".into(),
                     "-".into(),
                     "-".into(),

@@ -5,10 +5,11 @@
 
 use std::collections::{BTreeSet, HashMap, HashSet};
 
-use oxigraph::model::{NamedNode, Term};
-use oxigraph::sparql::{QueryResults, QuerySolution};
+use oxigraph::model::NamedNode;
+use oxigraph::sparql::QuerySolution;
 
 use crate::error::{Error, Result};
+use crate::store::rows::{boolean, iri, number, solutions, text};
 use crate::store::KnowledgeBase;
 
 const SNAPSHOTS: &str = include_str!("../../queries/plan/snapshots.rq");
@@ -82,43 +83,6 @@ pub struct Assembly {
     pub labels: Vec<String>,
     /// Snapshots in creation order.
     pub snapshots: Vec<Snapshot>,
-}
-
-fn solutions(results: QueryResults<'_>) -> Result<Vec<QuerySolution>> {
-    match results {
-        QueryResults::Solutions(s) => s
-            .collect::<std::result::Result<_, _>>()
-            .map_err(|e| Error::Sparql(e.to_string())),
-        _ => Err(Error::Sparql("expected a SELECT query".into())),
-    }
-}
-
-fn iri(row: &QuerySolution, var: &str) -> Result<NamedNode> {
-    match row.get(var) {
-        Some(Term::NamedNode(n)) => Ok(n.clone()),
-        other => Err(Error::Store(format!(
-            "?{var} is {other:?}, expected an IRI"
-        ))),
-    }
-}
-
-fn text<'a>(row: &'a QuerySolution, var: &str) -> Result<&'a str> {
-    match row.get(var) {
-        Some(Term::Literal(l)) => Ok(l.value()),
-        other => Err(Error::Store(format!(
-            "?{var} is {other:?}, expected a literal"
-        ))),
-    }
-}
-
-fn number<T: std::str::FromStr>(row: &QuerySolution, var: &str) -> Result<T> {
-    let t = text(row, var)?;
-    t.parse()
-        .map_err(|_| Error::Store(format!("?{var} = `{t}` is not a number")))
-}
-
-fn boolean(row: &QuerySolution, var: &str) -> Result<bool> {
-    Ok(matches!(text(row, var)?, "true" | "1"))
 }
 
 /// Loads the planner's view of the assembly in `graph`.

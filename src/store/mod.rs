@@ -6,6 +6,7 @@
 //! all its triples land, or none do.
 
 pub mod iri;
+pub mod rows;
 mod triples;
 
 use std::path::Path;
