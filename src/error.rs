@@ -15,6 +15,8 @@ pub struct Problem {
     pub message: String,
     /// How to fix it.
     pub fix: String,
+    /// The modelling-rule code (`L001` …, see docs/modelling-guide.md), if a rule is broken.
+    pub code: Option<&'static str>,
 }
 
 impl Problem {
@@ -28,12 +30,22 @@ impl Problem {
             path: path.into(),
             message: message.into(),
             fix: fix.into(),
+            code: None,
         }
+    }
+
+    /// The same problem, marked as breaking modelling rule `code`.
+    pub fn rule(mut self, code: &'static str) -> Self {
+        self.code = Some(code);
+        self
     }
 }
 
 impl fmt::Display for Problem {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if let Some(code) = self.code {
+            write!(f, "[{code}] ")?;
+        }
         if self.path.is_empty() {
             write!(f, "{}; {}", self.message, self.fix)
         } else {

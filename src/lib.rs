@@ -11,16 +11,18 @@
 //! | ontology | [`ontology`], [`vocab`] | the `assembly_base.owl` schema and its terms |
 //! | import | [`import`] | documents (JSON/YAML) and graphs (OWL/Turtle) in, every rule checked |
 //! | model | [`model`] | the resolved assembly, SI units, names resolved |
-//! | analyze | [`analyze`] | geometry: transforms, offsets, bounding boxes, contacts, mass |
+//! | analyze | [`analyze`], [`lint`] | geometry: transforms, offsets, bounding boxes, contacts, mass; the modelling rules |
+//! | plan | [`plan`] | the thesis's plan algorithms over SPARQL; plans written back |
 //! | store | [`store`] | the embedded oxigraph store, one named graph per assembly |
 //! | export | [`export`] | RDF/XML or Turtle of one assembly, deterministic |
-//! | query | [`query`] | SPARQL with table/JSON/CSV/TSV output |
+//! | query | [`query`], [`graph`] | SPARQL with table/JSON/CSV/TSV output; connection graphs as DOT/SVG |
 
 pub mod analyze;
 pub mod error;
 pub mod export;
 pub mod graph;
 pub mod import;
+pub mod lint;
 pub mod model;
 pub mod ontology;
 pub mod plan;

@@ -225,9 +225,16 @@ fn plan_prints_the_bdu_table_in_three_formats() {
     let (out, err) = text(&o);
     assert!(o.status.success(), "{err}");
     let lines: Vec<&str> = out.lines().collect();
-    assert!(lines[0].starts_with("#") && lines[0].contains("Parent") && lines[0].contains("snapshot"), "{out}");
+    assert!(
+        lines[0].starts_with("#") && lines[0].contains("Parent") && lines[0].contains("snapshot"),
+        "{out}"
+    );
     assert_eq!(lines.len(), 2 + 46, "header, rule and 46 actions");
-    assert!(lines[47].starts_with("46") && lines[47].contains("M4x10p3:1"), "{}", lines[47]);
+    assert!(
+        lines[47].starts_with("46") && lines[47].contains("M4x10p3:1"),
+        "{}",
+        lines[47]
+    );
     let o = flexasm(&["plan", SWITCH, "-f", "csv"]);
     assert_eq!(text(&o).0, "#,Parent,Child,undo,presat,screw,snapshot\n1,Case:1,Baton:1,no,no,no,1\n2,Baton:1,Pin:1,no,no,no,1\n");
     let o = flexasm(&["plan", SWITCH, "-f", "json"]);
@@ -243,11 +250,17 @@ fn graph_writes_dot_and_svg_per_snapshot() {
     assert!(o.status.success(), "{:?}", text(&o));
     for k in 1..=4 {
         let dot = std::fs::read_to_string(dir.join(format!("bdu-snapshot-{k}.dot"))).unwrap();
-        assert!(dot.contains("\"01-BASE:1\" [shape=doublecircle"), "grounded part marked");
+        assert!(
+            dot.contains("\"01-BASE:1\" [shape=doublecircle"),
+            "grounded part marked"
+        );
         let svg = std::fs::read_to_string(dir.join(format!("bdu-snapshot-{k}.svg"))).unwrap();
         assert!(svg.contains("<svg") && svg.contains("01-BASE:1"));
     }
     let dot3 = std::fs::read_to_string(dir.join("bdu-snapshot-3.dot")).unwrap();
-    assert!(dot3.contains("\"MBRAC60-2-10_p1:1\" -> \"MBT4-400:1\""), "belt edge in snapshot 3");
+    assert!(
+        dot3.contains("\"MBRAC60-2-10_p1:1\" -> \"MBT4-400:1\""),
+        "belt edge in snapshot 3"
+    );
     assert!(dot3.contains("mm\"]"), "offsets on edges");
 }

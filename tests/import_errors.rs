@@ -54,7 +54,10 @@ fn populated() -> KnowledgeBase {
     let kb = KnowledgeBase::new().unwrap();
     let mut other = valid();
     other["name"] = json!("already-there");
-    let p = tmp_dir().join("already-there.json");
+    // Tests run in parallel: each needs its own file, or one reads while another rewrites it.
+    static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+    let p = tmp_dir().join(format!("already-there-{n}.json"));
     std::fs::write(&p, other.to_string()).unwrap();
     import_path(&kb, &p, false).expect("the base document is valid");
     kb

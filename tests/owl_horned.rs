@@ -76,7 +76,10 @@ const EXAMPLE_DOCUMENT: &str = r#"{
   "relations": [
     {"name": "Insert:1", "type": "insert", "child": "Baton:1", "parent": "Case:1",
      "child_surface": {"point": [0, 0, -5], "normal": [0, 0, -1]},
-     "parent_surface": {"point": [0, 0, 10], "normal": [0, 0, 1]}}
+     "parent_surface": {"point": [0, 0, 10], "normal": [0, 0, 1]}},
+    {"name": "Insert:2", "type": "insert", "child": "Pin:1", "parent": "Baton:1",
+     "child_surface": {"point": [0, 0, 4], "normal": [0, 0, -1]},
+     "parent_surface": {"point": [0, -4, 0], "normal": [0, -1, 0]}}
   ]
 }
 "#;

@@ -93,6 +93,12 @@ enum Command {
         #[arg(short, long, default_value = "flexasm-out")]
         out: PathBuf,
     },
+    /// Check assembly documents against the modelling rules (thesis Sec. 5.1.1, 5.1.2).
+    Lint {
+        /// Documents to check (.json, .yaml).
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+    },
     /// Check documents or graphs without Java: every import rule, and the graph against the schema.
     Validate {
         /// Files to check.
@@ -280,6 +286,37 @@ fn execute(cli: Cli) -> Result<i32> {
                 println!("{} {}", dot.display(), svg.display());
             }
             Ok(0)
+        }
+        Command::Lint { inputs } => {
+            let mut errors = 0;
+            for input in &inputs {
+                if import::input_kind(input)? != InputKind::Document {
+                    return Err(Error::Usage(format!(
+                        "{}: the linter reads assembly documents (.json, .yaml); graphs were linted when they were imported",
+                        input.display()
+                    )));
+                }
+                match import::lint_document(input) {
+                    Ok((_, _, findings)) => {
+                        for f in &findings {
+                            println!("{}: {f}", input.display());
+                        }
+                        let e = flexasm::lint::errors(&findings).count();
+                        errors += e;
+                        println!(
+                            "{}: {} errors, {} warnings",
+                            input.display(),
+                            e,
+                            findings.len() - e
+                        );
+                    }
+                    Err(e) => {
+                        errors += 1;
+                        eprintln!("{e}");
+                    }
+                }
+            }
+            Ok(if errors > 0 { 1 } else { 0 })
         }
         Command::Validate { inputs } => {
             let mut failed = 0;

@@ -11,7 +11,9 @@ pub mod resolve;
 
 use std::path::Path;
 
-use crate::error::{Error, Result};
+use crate::analyze::{self, Analysis};
+use crate::error::{Error, Problem, Result};
+use crate::lint;
 use crate::model::Assembly;
 use crate::store::{AssemblySummary, KnowledgeBase, DEFAULT_DENSITY};
 
@@ -38,26 +40,64 @@ pub fn input_kind(path: &Path) -> Result<InputKind> {
     }
 }
 
-/// A document, resolved and ready to write.
+/// A document, resolved, analysed and linted, ready to write.
 #[derive(Debug, Clone)]
 pub struct LoadedDocument {
     /// The resolved assembly.
     pub assembly: Assembly,
-    /// Density for primitive masses.
-    pub density: f64,
+    /// Its geometry analysis.
+    pub analysis: Analysis,
+    /// Modelling-rule warnings (errors make loading fail).
+    pub warnings: Vec<lint::Finding>,
 }
 
-/// Reads and resolves an assembly document; every problem is reported at once.
+/// Reads, resolves, analyses and lints an assembly document; every problem is reported at once.
+///
+/// Fails on any document problem or modelling-rule error; warnings are returned.
 pub fn load_document(path: &Path) -> Result<LoadedDocument> {
+    let (assembly, analysis, findings) = lint_document(path)?;
+    let problems: Vec<Problem> = lint::errors(&findings)
+        .map(|f| {
+            let place = f
+                .snapshot
+                .as_ref()
+                .and_then(|name| assembly.snapshots.iter().position(|s| &s.name == name))
+                .map(|i| format!("snapshots[{i}]"))
+                .unwrap_or_default();
+            Problem::new(
+                place,
+                format!("{} (involves {})", f.message, f.involved.join(", ")),
+                f.fix.clone(),
+            )
+            .rule(f.code)
+        })
+        .collect();
+    if !problems.is_empty() {
+        return Err(Error::Document {
+            file: path.to_path_buf(),
+            problems,
+        });
+    }
+    Ok(LoadedDocument {
+        assembly,
+        analysis,
+        warnings: findings,
+    })
+}
+
+/// Reads, resolves and analyses a document and runs every modelling rule on it.
+///
+/// Fails only on problems that stop the model from being resolved; rule findings, errors
+/// included, are returned for `flexasm lint` to report.
+pub fn lint_document(path: &Path) -> Result<(Assembly, Analysis, Vec<lint::Finding>)> {
     let doc = parse::read_document(path)?;
     let assembly = resolve::resolve(&doc).map_err(|problems| Error::Document {
         file: path.to_path_buf(),
         problems,
     })?;
-    Ok(LoadedDocument {
-        assembly,
-        density: doc.density.unwrap_or(DEFAULT_DENSITY),
-    })
+    let analysis = analyze::analyze(&assembly, doc.density.unwrap_or(DEFAULT_DENSITY));
+    let findings = lint::lint(&assembly, &analysis);
+    Ok((assembly, analysis, findings))
 }
 
 /// Imports any supported file into `kb`; the store is unchanged if it fails.
@@ -65,7 +105,7 @@ pub fn import_path(kb: &KnowledgeBase, path: &Path, replace: bool) -> Result<Ass
     match input_kind(path)? {
         InputKind::Document => {
             let loaded = load_document(path)?;
-            kb.insert_assembly(&loaded.assembly, loaded.density, replace)
+            kb.insert_assembly(&loaded.assembly, &loaded.analysis, replace)
         }
         InputKind::Rdf => {
             let format = rdf::rdf_format(path).expect("classified as RDF");

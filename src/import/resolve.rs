@@ -122,6 +122,18 @@ impl Resolver {
         self.problems.push(Problem::new(path, message, fix));
     }
 
+    /// A problem that breaks modelling rule `code` (docs/modelling-guide.md).
+    fn fail_rule(
+        &mut self,
+        code: &'static str,
+        path: impl Into<String>,
+        message: impl Into<String>,
+        fix: impl Into<String>,
+    ) {
+        self.problems
+            .push(Problem::new(path, message, fix).rule(code));
+    }
+
     fn finite(&mut self, path: &str, values: &[f64]) -> bool {
         if values.iter().all(|v| v.is_finite()) {
             true
@@ -493,7 +505,8 @@ impl Resolver {
         let name = match parse_relation_name(&r.name) {
             Ok(n) => Some(n),
             Err(e) => {
-                self.fail(
+                self.fail_rule(
+                    crate::lint::SUFFIX,
                     format!("{path}.name"),
                     format!("relation name `{}`: {e}", r.name),
                     "the known suffixes are _PRESAT, _NS and _G<n>, each at most once",
@@ -504,7 +517,8 @@ impl Resolver {
         let kind = RelationKind::parse(&r.kind);
         if kind.is_none() {
             let all: Vec<&str> = RelationKind::ALL.iter().map(|k| k.name()).collect();
-            self.fail(
+            self.fail_rule(
+                crate::lint::RELATION_TYPE,
                 format!("{path}.type"),
                 format!("unknown relation type `{}`", r.kind),
                 format!("use one of {}", all.join(", ")),
@@ -544,7 +558,8 @@ impl Resolver {
         });
         let (name, kind, child, parent) = (name?, kind?, child?, parent?);
         if name.not_screw && kind != RelationKind::Rigid {
-            self.fail(
+            self.fail_rule(
+                crate::lint::SUFFIX,
                 format!("{path}.name"),
                 format!(
                     "_NS on a {} relation: only rigid joints are screws",

@@ -17,7 +17,7 @@ use oxigraph::model::{
 use oxigraph::sparql::{QueryResults, SparqlEvaluator};
 use oxigraph::store::Store;
 
-use crate::analyze::{self, Analysis};
+use crate::analyze::Analysis;
 use crate::error::{Error, Result};
 use crate::model::Assembly;
 use crate::ontology;
@@ -93,11 +93,10 @@ impl KnowledgeBase {
     pub fn insert_assembly(
         &self,
         asm: &Assembly,
-        density: f64,
+        analysis: &Analysis,
         replace: bool,
     ) -> Result<AssemblySummary> {
-        let analysis: Analysis = analyze::analyze(asm, density);
-        let quads = assembly_quads(asm, &analysis);
+        let quads = assembly_quads(asm, analysis);
         let iris = AssemblyIris::new(&asm.name);
         self.write_graph(&iris.graph(), &quads, replace)?;
         self.summary(&iris.graph())

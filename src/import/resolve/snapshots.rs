@@ -247,13 +247,15 @@ impl Resolver {
             .map(|&p| parts[p].name.as_str())
             .collect();
         match (grounded.len(), strategy) {
-            (0, _) => self.fail(
+            (0, _) => self.fail_rule(
+                crate::lint::GROUNDED,
                 label,
                 format!("snapshot `{}` has no grounded part", s.name),
                 "mark the part the assembly starts from with \"grounded\": true and include it",
             ),
             (1, _) | (_, PlanStrategy::BlockWorld) => {}
-            (_, PlanStrategy::General) => self.fail(
+            (_, PlanStrategy::General) => self.fail_rule(
+                crate::lint::GROUNDED,
                 label,
                 format!(
                     "snapshot `{}` has {} grounded parts ({})",
