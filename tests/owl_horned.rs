@@ -567,6 +567,9 @@ fn check_standalone_export(path: &Path, schema: &Parsed) -> String {
     let graph = kb
         .resolve_assembly(&summary.graph)
         .expect("imported graph resolves");
+    // Export with the plan, as `flexasm run` does: Plan and Action individuals must parse too.
+    let plan = flexasm::plan::plan_assembly(&kb, &graph).expect("the fixture plans");
+    assert!(!plan.actions.is_empty(), "{}: empty plan", path.display());
     let bytes = flexasm::export::export(&kb, &graph, flexasm::export::ExportFormat::RdfXml, true)
         .expect("standalone RDF/XML export");
     let what = format!("standalone export of {}", path.display());
@@ -612,6 +615,12 @@ fn check_standalone_export(path: &Path, schema: &Parsed) -> String {
         parts.len(),
         summary.parts,
         "{what}: individuals asserted fa:Part"
+    );
+    let actions = individuals_of(&p.ontology, &one(format!("{FA}Action")));
+    assert_eq!(
+        actions.len(),
+        plan.actions.len(),
+        "{what}: individuals asserted fa:Action"
     );
     let snapshots = individuals_of(&p.ontology, &one(format!("{FA}Snapshot")));
     assert_eq!(

@@ -23,7 +23,7 @@ use crate::model::Assembly;
 use crate::ontology;
 use crate::vocab;
 pub use iri::AssemblyIris;
-pub use triples::assembly_quads;
+pub use triples::write_assembly;
 
 /// Counts the parts, relations and snapshots of one assembly graph.
 const ASSEMBLY_SUMMARY: &str = include_str!("../../queries/assembly_summary.rq");
@@ -96,14 +96,27 @@ impl KnowledgeBase {
         analysis: &Analysis,
         replace: bool,
     ) -> Result<AssemblySummary> {
-        let quads = assembly_quads(asm, analysis);
-        let iris = AssemblyIris::new(&asm.name);
-        self.write_graph(&iris.graph(), &quads, replace)?;
-        self.summary(&iris.graph())
+        let graph = AssemblyIris::new(&asm.name).graph();
+        let mut tx = self.start_graph(&graph, replace)?;
+        write_assembly(asm, analysis, &mut |q| tx.insert(q));
+        tx.commit()?;
+        self.summary(&graph)
     }
 
     /// Replaces (or creates) one assembly graph with `quads`, atomically.
     pub fn write_graph(&self, graph: &NamedNode, quads: &[Quad], replace: bool) -> Result<()> {
+        let mut tx = self.start_graph(graph, replace)?;
+        tx.extend(quads.iter());
+        tx.commit()?;
+        Ok(())
+    }
+
+    /// A transaction in which `graph` exists and is empty; nothing is visible before commit.
+    fn start_graph(
+        &self,
+        graph: &NamedNode,
+        replace: bool,
+    ) -> Result<oxigraph::store::Transaction<'_>> {
         let mut tx = self.store.start_transaction()?;
         if tx.contains_named_graph(graph)? {
             if !replace {
@@ -112,9 +125,7 @@ impl KnowledgeBase {
             tx.clear_graph(graph)?;
         }
         tx.insert_named_graph(graph);
-        tx.extend(quads.iter());
-        tx.commit()?;
-        Ok(())
+        Ok(tx)
     }
 
     /// The graph of the assembly named or identified by `key` (a name or a graph IRI).

@@ -2,7 +2,7 @@
 
 use nalgebra::{Isometry3, Point3, Unit, Vector3};
 use oxigraph::model::vocab::{rdf, rdfs, xsd};
-use oxigraph::model::{Literal, NamedNode, NamedNodeRef, Quad, Term};
+use oxigraph::model::{Literal, NamedNode, NamedNodeRef, QuadRef, Term};
 
 use super::iri::{child_of, AssemblyIris};
 use crate::analyze::Analysis;
@@ -16,20 +16,19 @@ const OWL_ONTOLOGY: NamedNodeRef<'static> =
 const OWL_IMPORTS: NamedNodeRef<'static> =
     NamedNodeRef::new_unchecked("http://www.w3.org/2002/07/owl#imports");
 
-/// Collects the quads of one graph.
-struct Writer {
+/// Hands the quads of one graph to a sink (a store transaction), without collecting them:
+/// a 10 000-part assembly has millions of triples.
+struct Writer<'a> {
     graph: NamedNode,
-    quads: Vec<Quad>,
+    sink: &'a mut dyn FnMut(QuadRef<'_>),
+    count: usize,
 }
 
-impl Writer {
+impl Writer<'_> {
     fn add(&mut self, s: &NamedNode, p: NamedNodeRef<'_>, o: impl Into<Term>) {
-        self.quads.push(Quad::new(
-            s.clone(),
-            p.into_owned(),
-            o.into(),
-            self.graph.clone(),
-        ));
+        let o: Term = o.into();
+        (self.sink)(QuadRef::new(s, p, &o, &self.graph));
+        self.count += 1;
     }
 
     /// Declares `s` a named individual of `class`.
@@ -108,12 +107,18 @@ impl Writer {
     }
 }
 
-/// All quads of `asm`'s named graph, ontology header included.
-pub fn assembly_quads(asm: &Assembly, analysis: &Analysis) -> Vec<Quad> {
+/// Writes every quad of `asm`'s named graph, ontology header included, to `sink`; returns how
+/// many were written.
+pub fn write_assembly(
+    asm: &Assembly,
+    analysis: &Analysis,
+    sink: &mut dyn FnMut(QuadRef<'_>),
+) -> usize {
     let iris = AssemblyIris::new(&asm.name);
     let mut w = Writer {
         graph: iris.graph(),
-        quads: Vec::new(),
+        sink,
+        count: 0,
     };
     // The graph is an OWL ontology of individuals importing the schema by IRI.
     let onto = iris.graph();
@@ -263,7 +268,7 @@ pub fn assembly_quads(asm: &Assembly, analysis: &Analysis) -> Vec<Quad> {
             w.add(&n, fa::CONTACT_PART, part_iris[j].clone());
         }
     }
-    w.quads
+    w.count
 }
 
 fn bounding_box(w: &mut Writer, part: &NamedNode, b: &Aabb) {
