@@ -7,6 +7,12 @@
 //! `src/plan/load.rs`, counted at compile time: one query per kind of fact, whatever the size).
 //! Each size runs in a child process of this bench (`FLEXASM_BENCH_SIZE`).
 //!
+//! `FLEXASM_BENCH_PROFILE=10000 target/release/deps/plan-*` imports once and then only plans, 20
+//! times, for a profiler (`perf record -D <ms after the import> …`).
+//!
+//! `cargo bench --bench plan -- wide` adds one part with 1 000 … 10 000 children (Group's
+//! fan-out), apart or as a touching chain in shuffled CAD order.
+//!
 //! `cargo bench --bench plan -- deep` also plans one column of 10 000 blocks in a child process
 //! (main thread, 8 MiB stack): the walk recurses once per level.
 //!
@@ -326,6 +332,97 @@ fn column(n: usize) -> Value {
     doc
 }
 
+/// `k` blocks side by side on the base, declared in a shuffled order: one part with `k`
+/// children, the fan-out Group (Alg. 5.4) works on. `touching`: pitch 20, each block touches its
+/// neighbours (one contact group, a chain); otherwise pitch 30 (`k` groups).
+fn row(k: usize, touching: bool) -> Value {
+    let mut g = Gen::default();
+    g.centres.insert(BASE.to_string(), [0.0, 0.0, 5.0]);
+    let pitch = if touching { 20.0 } else { 30.0 };
+    let mut xs: Vec<usize> = (0..k).collect();
+    // Fisher-Yates with SplitMix64, seed 1: deterministic.
+    let mut state = 1u64;
+    let mut next = || {
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    };
+    for i in (1..k).rev() {
+        xs.swap(i, (next() % (i as u64 + 1)) as usize);
+    }
+    for i in xs {
+        let x = i as f64 * pitch;
+        let b = g.part("Block", [x, 0.0, 20.0], [20.0, 20.0, 20.0], 0);
+        g.mate_on(BASE, &b, x, 0.0, 10.0, 0);
+    }
+    let length = k as f64 * pitch;
+    let mut doc = g.document(
+        &format!("row-{k}"),
+        [length + 40.0, 40.0],
+        [length / 2.0, 0.0],
+    );
+    for r in doc["relations"].as_array_mut().unwrap() {
+        let p = &mut r["parent_surface"]["point"];
+        p[0] = json!(p[0].as_f64().unwrap() - length / 2.0);
+    }
+    doc["snapshots"].as_array_mut().unwrap().truncate(1);
+    doc
+}
+
+/// Median plan time and SPARQL-only time of the assembly in `graph`.
+fn time_plan(
+    kb: &KnowledgeBase,
+    graph: &oxigraph::model::NamedNode,
+    rounds: usize,
+) -> (f64, f64, usize) {
+    let (mut plans, mut sparql) = (Vec::new(), Vec::new());
+    let mut actions = 0;
+    for _ in 0..rounds {
+        let t = Instant::now();
+        actions = plan::derive(kb, graph).unwrap().actions.len();
+        plans.push(t.elapsed());
+        let t = Instant::now();
+        for (_, q) in QUERIES {
+            solutions(kb.query_graph(q, graph).unwrap()).unwrap();
+        }
+        sparql.push(t.elapsed());
+    }
+    (
+        median(plans).as_secs_f64(),
+        median(sparql).as_secs_f64(),
+        actions,
+    )
+}
+
+fn run_wide() {
+    println!();
+    println!("| children of one part | far ends | plan s (median) | SPARQL s | rest s | actions |");
+    println!("|---:|---|---:|---:|---:|---:|");
+    for (k, touching) in [
+        (1_000, false),
+        (3_000, false),
+        (10_000, false),
+        (250, true),
+        (500, true),
+        (1_000, true),
+        (2_000, true),
+    ] {
+        let (kb, graph, _) = import_doc(&row(k, touching), &format!("row-{k}"));
+        let (plan_s, sparql_s, actions) = time_plan(&kb, &graph, 3);
+        println!(
+            "| {k} | {} | {plan_s:.3} | {sparql_s:.3} | {:.3} | {actions} |",
+            if touching {
+                "a touching chain, shuffled CAD order"
+            } else {
+                "apart"
+            },
+            plan_s - sparql_s
+        );
+    }
+}
+
 fn median(mut v: Vec<Duration>) -> Duration {
     v.sort();
     v[v.len() / 2]
@@ -407,11 +504,24 @@ fn main() {
         run_size(n.parse().expect("FLEXASM_BENCH_SIZE is a number"));
         return;
     }
+    if let Ok(n) = std::env::var("FLEXASM_BENCH_PROFILE") {
+        // For a profiler: import (printing when done), then only `derive`, 20 times.
+        let n: usize = n.parse().expect("FLEXASM_BENCH_PROFILE is a number");
+        let (kb, graph, import) = import_doc(&generate(n), &format!("plan-{n}"));
+        eprintln!(
+            "imported in {:.3} s; planning 20 times",
+            import.as_secs_f64()
+        );
+        for _ in 0..20 {
+            plan::derive(&kb, &graph).unwrap();
+        }
+        return;
+    }
     if let Ok(n) = std::env::var("FLEXASM_BENCH_COLUMN") {
         run_column(n.parse().expect("FLEXASM_BENCH_COLUMN is a number"));
         return;
     }
-    // `cargo bench` passes `--bench`; numbers filter sizes, `deep` adds the column probe.
+    // `cargo bench` passes `--bench`; numbers filter sizes, `wide` and `deep` add the probes.
     let args: Vec<String> = std::env::args().skip(1).collect();
     let only: Vec<usize> = args.iter().filter_map(|a| a.parse().ok()).collect();
     let deep = args.iter().any(|a| a == "deep");
@@ -462,6 +572,9 @@ fn main() {
             b / a,
             if b / a <= 15.0 { "met" } else { "MISSED" }
         );
+    }
+    if args.iter().any(|a| a == "wide") {
+        run_wide();
     }
     if deep {
         for n in [1_000, 10_000, 100_000] {

@@ -1349,3 +1349,4 @@ fn a_tall_stack_does_not_overflow_the_stack() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
