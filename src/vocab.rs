@@ -99,6 +99,32 @@ terms! {
     PLAN = "Plan";
     /// One step of a plan: satisfy (or, if undo, release) one connection (Sec. 5.1.4).
     ACTION = "Action";
+    /// A robot cell that executes skills: one or more arms (the thesis's cell has two, Sec. 5.1.5).
+    ROBOT = "Robot";
+    /// A robot arm with a gripper; at any moment it holds at most one part.
+    ARM = "Arm";
+    /// The end effector of an arm; a parallel gripper opens along the X axis of a grasp pose (Sec. 5.1.1.1).
+    GRIPPER = "Gripper";
+    /// The ordered elementary skills that execute a plan on a given cell (Sec. 5.1.5): the robot program.
+    SKILL_SEQUENCE = "SkillSequence";
+    /// One elementary skill of a skill sequence, executed by one arm (Sec. 5.1.6.1).
+    SKILL = "Skill";
+    /// Open the gripper, approach the part's grasp pose from outside its bounding box and close on it.
+    GRASP_SKILL = "GraspSkill";
+    /// Move the held part along the insertion axis to its final pose relative to the other target.
+    INSERT_SKILL = "InsertSkill";
+    /// Insert the held part while turning it about the insertion axis, advancing by the thread pitch.
+    SCREW_SKILL = "ScrewSkill";
+    /// Turn the held screw back one turn so that the parts it fixes can be shifted.
+    UNSCREW_SKILL = "UnscrewSkill";
+    /// Move a loosened, held part to its new pose within its slot.
+    SHIFT_SKILL = "ShiftSkill";
+    /// Open the gripper and move the arm to its home pose.
+    RELEASE_SKILL = "ReleaseSkill";
+    /// Stands for a multi-contact action (a belt over its pulleys) that no elementary skill performs yet; the dispatcher reports it instead of executing it.
+    MULTI_CONTACT_SKILL = "MultiContactSkill";
+    /// The log entry of one executed (or failed) skill: arm, start and end time, outcome.
+    EXECUTION_RECORD = "ExecutionRecord";
     // Object properties
     /// A part occurrence of the assembly.
     HAS_PART = "hasPart";
@@ -164,8 +190,32 @@ terms! {
     PLAN_OF = "planOf";
     /// The connection the action satisfies or releases.
     ACTION_CONNECTION = "actionConnection";
-    /// The snapshot whose differences produced the action.
+    /// The snapshot whose differences produced the action (for a skill: its action's).
     ORIGIN_SNAPSHOT = "originSnapshot";
+    /// An arm of the robot cell.
+    HAS_ARM = "hasArm";
+    /// The gripper mounted on the arm.
+    HAS_GRIPPER = "hasGripper";
+    /// The plan the skill sequence executes.
+    SEQUENCE_OF = "sequenceOf";
+    /// The robot cell the skill sequence is interpreted for.
+    EXECUTED_BY = "executedBy";
+    /// A skill of the sequence; their order is given by skillIndex.
+    HAS_SKILL = "hasSkill";
+    /// The arm that executes the skill.
+    ACTING_ARM = "actingArm";
+    /// The part the skill acts on (the part grasped, inserted, screwed …).
+    SKILL_TARGET = "skillTarget";
+    /// The part the target is inserted into, screwed into or shifted within.
+    OTHER_TARGET = "otherTarget";
+    /// The plan action the skill executes.
+    FROM_ACTION = "fromAction";
+    /// World state: the arm's gripper holds the part (a dynamic description, Sec. 4.4).
+    HOLDS = "holds";
+    /// World state: the part is placed on or in the other part.
+    ATTACHED_TO = "attachedTo";
+    /// The skill the record logs.
+    LOGGED_SKILL = "loggedSkill";
     // Data properties
     /// The 1-based position of the snapshot in creation order.
     SNAPSHOT_INDEX = "snapshotIndex";
@@ -251,6 +301,20 @@ terms! {
     ACTION_INDEX = "actionIndex";
     /// True if the action releases its connection instead of satisfying it.
     IS_UNDO = "isUndo";
+    /// The 1-based position of the skill in its sequence.
+    SKILL_INDEX = "skillIndex";
+    /// The arm's name in the cell, e.g. left or right.
+    ARM_NAME = "armName";
+    /// World state: the part is at its assembled pose (grounded parts from the start).
+    IS_PLACED = "isPlaced";
+    /// Derived world state: the part cannot move when released (grounded, screwed, pre-satisfied, or held down by a screwed part).
+    IS_SECURED = "isSecured";
+    /// Seconds since the start of the execution when the skill started.
+    START_TIME = "startTime";
+    /// Seconds since the start of the execution when the skill ended.
+    END_TIME = "endTime";
+    /// ok, or the reason the skill failed.
+    OUTCOME = "outcome";
     /// The plan algorithm: 'general' (Sec. 5.1.4) or 'block-world' (Sec. 7.1.4); on an assembly the one it asks for, on a plan the one that produced it.
     PLAN_STRATEGY = "planStrategy";
 }
