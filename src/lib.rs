@@ -15,13 +15,18 @@
 //! | plan | [`plan`] | the thesis's plan algorithms over SPARQL; plans written back |
 //! | store | [`store`] | the embedded oxigraph store, one named graph per assembly |
 //! | export | [`export`] | RDF/XML or Turtle of one assembly, deterministic |
+//! | interpret | [`interpret`] | the plan as dual-arm skills (Alg. 5.13–5.21), with the experts' checks |
+//! | dispatch | [`dispatch`], [`backend`] | skills run on a backend, pre/post-conditions checked in the store |
 //! | query | [`query`], [`graph`] | SPARQL with table/JSON/CSV/TSV output; connection graphs as DOT/SVG |
 
 pub mod analyze;
+pub mod backend;
+pub mod dispatch;
 pub mod error;
 pub mod export;
 pub mod graph;
 pub mod import;
+pub mod interpret;
 pub mod lint;
 pub mod model;
 pub mod ontology;

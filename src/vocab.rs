@@ -216,6 +216,8 @@ terms! {
     ATTACHED_TO = "attachedTo";
     /// The skill the record logs.
     LOGGED_SKILL = "loggedSkill";
+    /// Derived: this undo action is immediately redone by the next action between the same parent and child, so together they are a shift or a re-tightening, not a disassembly (Sec. 5.1.5.2).
+    REDONE_BY = "redoneBy";
     // Data properties
     /// The 1-based position of the snapshot in creation order.
     SNAPSHOT_INDEX = "snapshotIndex";
@@ -307,6 +309,8 @@ terms! {
     ARM_NAME = "armName";
     /// World state: the part is at its assembled pose (grounded parts from the start).
     IS_PLACED = "isPlaced";
+    /// World state: the screw was turned back by one turn and no longer secures the parts it holds.
+    IS_LOOSENED = "isLoosened";
     /// Derived world state: the part cannot move when released (grounded, screwed, pre-satisfied, or held down by a screwed part).
     IS_SECURED = "isSecured";
     /// Seconds since the start of the execution when the skill started.

@@ -21,7 +21,11 @@ fn assemblies_and_plans_survive_reopening() {
         (s.graph, kb.len().unwrap())
     };
     let kb = KnowledgeBase::open(&dir).unwrap();
-    assert_eq!(kb.len().unwrap(), len, "same quads after reopening (schema reloaded, not doubled)");
+    assert_eq!(
+        kb.len().unwrap(),
+        len,
+        "same quads after reopening (schema reloaded, not doubled)"
+    );
     let g = kb.resolve_assembly(&graph).unwrap();
     assert_eq!(flexasm::plan::derive(&kb, &g).unwrap().actions.len(), 46);
     drop(kb);

@@ -1349,4 +1349,3 @@ fn a_tall_stack_does_not_overflow_the_stack() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
-

@@ -82,6 +82,20 @@ enum Command {
         #[arg(short, long, value_enum, default_value_t = TableArg::Table)]
         format: TableArg,
     },
+    /// Interpret the plan for a cell of arms (thesis Sec. 5.1.5) and print the skill table.
+    Interpret {
+        /// A document or graph to import first (omit with --store to use a stored assembly).
+        input: Option<PathBuf>,
+        /// The assembly (name or graph IRI); default: the only one in the store.
+        #[arg(long)]
+        assembly: Option<String>,
+        /// Number of arms (the thesis's cell has 2: left is the main arm).
+        #[arg(long, default_value_t = 2)]
+        arms: usize,
+        /// Output format.
+        #[arg(short, long, value_enum, default_value_t = TableArg::Table)]
+        format: TableArg,
+    },
     /// Draw each snapshot's connection graph as DOT and SVG (parents → children).
     Graph {
         /// A document or graph to import first (omit with --store to draw a stored assembly).
@@ -263,6 +277,28 @@ fn execute(cli: Cli) -> Result<i32> {
             print_plan(&plan, format, &mut stdout.lock())?;
             Ok(0)
         }
+        Command::Interpret {
+            input,
+            assembly,
+            arms,
+            format,
+        } => {
+            let graph = pick_assembly(&kb, input.as_deref(), assembly.as_deref())?;
+            let (seq, violations) = interpret_checked(&kb, &graph, arms)?;
+            let rows: Vec<[String; 7]> = seq.skills.iter().map(flexasm::interpret::cells).collect();
+            let stdout = std::io::stdout();
+            print_rows(
+                &flexasm::interpret::COLUMNS,
+                &rows,
+                &seq.skills,
+                format,
+                &mut stdout.lock(),
+            )?;
+            for v in &violations {
+                eprintln!("check failed: {v}");
+            }
+            Ok(if violations.is_empty() { 0 } else { 1 })
+        }
         Command::Graph {
             input,
             assembly,
@@ -382,29 +418,56 @@ fn pick_assembly(
     }
 }
 
+/// Plans, interprets for `arms` arms and runs the experts' checks.
+pub fn interpret_checked(
+    kb: &KnowledgeBase,
+    graph: &oxigraph::model::NamedNode,
+    arms: usize,
+) -> Result<(
+    flexasm::interpret::SkillSequence,
+    Vec<flexasm::interpret::checks::Violation>,
+)> {
+    flexasm::plan::plan_assembly(kb, graph)?;
+    let cell = flexasm::interpret::Cell::with_arms(arms);
+    let seq = flexasm::interpret::interpret(kb, graph, &cell)?;
+    let grounded = flexasm::interpret::load(kb, graph)?.grounded;
+    let violations = flexasm::interpret::checks::check(&seq, &grounded);
+    Ok((seq, violations))
+}
+
 /// Prints a plan's action table in the thesis's columns.
 pub fn print_plan(plan: &flexasm::plan::Plan, format: TableArg, out: &mut dyn Write) -> Result<()> {
-    use flexasm::plan::{cells, COLUMNS};
+    let rows: Vec<[String; 7]> = plan.actions.iter().map(flexasm::plan::cells).collect();
+    print_rows(&flexasm::plan::COLUMNS, &rows, &plan.actions, format, out)
+}
+
+/// Prints rows as an aligned table or CSV, or `items` as JSON.
+pub fn print_rows<T: serde::Serialize>(
+    columns: &[&str; 7],
+    rows: &[[String; 7]],
+    items: &[T],
+    format: TableArg,
+    out: &mut dyn Write,
+) -> Result<()> {
     let io = |e: std::io::Error| Error::io("<stdout>", e);
     match format {
         TableArg::Table => {
-            let header: Vec<String> = COLUMNS.iter().map(|c| c.to_string()).collect();
-            let rows: Vec<Vec<String>> = plan.actions.iter().map(|a| cells(a).to_vec()).collect();
-            out.write_all(query::render_table(&header, &rows).as_bytes())
+            let header: Vec<String> = columns.iter().map(|c| c.to_string()).collect();
+            let body: Vec<Vec<String>> = rows.iter().map(|r| r.to_vec()).collect();
+            out.write_all(query::render_table(&header, &body).as_bytes())
                 .map_err(io)
         }
         TableArg::Json => {
-            serde_json::to_writer_pretty(&mut *out, &plan.actions)
+            serde_json::to_writer_pretty(&mut *out, items)
                 .map_err(|e| Error::Usage(e.to_string()))?;
             writeln!(out).map_err(io)
         }
         TableArg::Csv => {
             let mut w = csv::Writer::from_writer(out);
-            w.write_record(COLUMNS)
+            w.write_record(columns)
                 .map_err(|e| Error::Usage(e.to_string()))?;
-            for a in &plan.actions {
-                w.write_record(cells(a))
-                    .map_err(|e| Error::Usage(e.to_string()))?;
+            for r in rows {
+                w.write_record(r).map_err(|e| Error::Usage(e.to_string()))?;
             }
             w.flush().map_err(io)
         }

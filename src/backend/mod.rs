@@ -1,0 +1,110 @@
+//! Execution backends: what carries out a skill and reports what happened.
+//!
+//! The dispatcher only talks to [`ExecutionBackend`]: it sends one [`Command`] at a time and
+//! compares the [`Observation`] that comes back with the effects it predicted from the skill
+//! definitions (the SkiROS idea of Fig. 2.5). The trait is shaped for a physics backend — a
+//! command carries the poses and grasp the motion needs, an observation may carry the poses it
+//! measured, a failure says why — and [`SymbolicBackend`] implements it exactly, so the whole
+//! loop runs without physics.
+
+mod symbolic;
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use nalgebra::Isometry3;
+
+use crate::interpret::SkillKind;
+pub use symbolic::SymbolicBackend;
+
+/// A part as a backend needs it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PartRef {
+    /// `component:index`.
+    pub name: String,
+    /// Final pose in the assembly frame.
+    pub final_pose: Isometry3<f64>,
+    /// Pose in the kitting scene (the final pose if none is given).
+    pub initial_pose: Isometry3<f64>,
+    /// Preferred grasp pose relative to the centre of mass.
+    pub grasp: Isometry3<f64>,
+}
+
+/// The starting scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scene {
+    /// Arm names.
+    pub arms: Vec<String>,
+    /// Every part.
+    pub parts: Vec<PartRef>,
+    /// Parts in place from the start (the grounded part).
+    pub placed: BTreeSet<String>,
+    /// Parts delivered attached to another (pre-satisfied relations): (part, other).
+    pub attached: BTreeSet<(String, String)>,
+}
+
+/// One skill to execute.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Command {
+    /// 1-based skill index.
+    pub index: usize,
+    /// What to do.
+    pub kind: SkillKind,
+    /// Acting arm.
+    pub arm: String,
+    /// The part acted on.
+    pub target: Option<String>,
+    /// The part it goes into, onto or within.
+    pub other: Option<String>,
+}
+
+/// What the backend reports after a skill.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Observation {
+    /// What each arm holds afterwards.
+    pub holding: BTreeMap<String, Option<String>>,
+    /// Parts at their assembled pose.
+    pub placed: BTreeSet<String>,
+    /// Attached pairs (part, other).
+    pub attached: BTreeSet<(String, String)>,
+    /// How long the skill took, in seconds.
+    pub duration: f64,
+    /// Measured poses of parts, where the backend measures them (physics).
+    pub poses: BTreeMap<String, Isometry3<f64>>,
+}
+
+/// Why a backend could not carry out a skill.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Failure {
+    /// No joint configuration reaches the pose.
+    Unreachable(String),
+    /// No collision-free path was found.
+    PathNotFound(String),
+    /// The part moved in the gripper or fell.
+    Slip(String),
+    /// Something collided.
+    Collision(String),
+    /// The command makes no sense for the backend's state.
+    Invalid(String),
+}
+
+impl std::fmt::Display for Failure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Failure::Unreachable(s) => write!(f, "unreachable: {s}"),
+            Failure::PathNotFound(s) => write!(f, "no path: {s}"),
+            Failure::Slip(s) => write!(f, "slip: {s}"),
+            Failure::Collision(s) => write!(f, "collision: {s}"),
+            Failure::Invalid(s) => write!(f, "invalid: {s}"),
+        }
+    }
+}
+
+/// Something that executes skills.
+pub trait ExecutionBackend {
+    /// A short name for logs.
+    fn name(&self) -> &str;
+    /// Sets up the starting scene.
+    fn reset(&mut self, scene: &Scene) -> Result<(), Failure>;
+    /// Executes one skill and reports the resulting state.
+    fn execute(&mut self, command: &Command) -> Result<Observation, Failure>;
+}

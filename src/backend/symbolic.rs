@@ -1,0 +1,88 @@
+//! The symbolic backend: applies every skill's effect exactly, in plain Rust.
+//!
+//! It is an independent implementation of the effects that `queries/skills/*.ru` describe, so
+//! the dispatcher's comparison of predicted and observed state is a real cross-check. Durations
+//! are nominal (a few seconds per skill) so that logs have plausible times.
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use super::{Command, ExecutionBackend, Failure, Observation, Scene};
+use crate::interpret::SkillKind;
+
+/// Exact, instantaneous-in-effect execution.
+#[derive(Debug, Clone, Default)]
+pub struct SymbolicBackend {
+    holding: BTreeMap<String, Option<String>>,
+    placed: BTreeSet<String>,
+    attached: BTreeSet<(String, String)>,
+}
+
+impl SymbolicBackend {
+    /// A backend with an empty scene; call `reset` first.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    fn observe(&self, duration: f64) -> Observation {
+        Observation {
+            holding: self.holding.clone(),
+            placed: self.placed.clone(),
+            attached: self.attached.clone(),
+            duration,
+            poses: BTreeMap::new(),
+        }
+    }
+}
+
+/// Nominal seconds per skill, after the thesis's simulated UR5 motions.
+fn nominal_duration(kind: SkillKind) -> f64 {
+    match kind {
+        SkillKind::Grasp => 4.0,
+        SkillKind::Insert | SkillKind::Shift => 3.0,
+        SkillKind::Screw => 6.0,
+        SkillKind::Unscrew => 2.0,
+        SkillKind::Release => 2.0,
+        SkillKind::MultiContact => 0.0,
+    }
+}
+
+impl ExecutionBackend for SymbolicBackend {
+    fn name(&self) -> &str {
+        "symbolic"
+    }
+
+    fn reset(&mut self, scene: &Scene) -> Result<(), Failure> {
+        self.holding = scene.arms.iter().map(|a| (a.clone(), None)).collect();
+        self.placed = scene.placed.clone();
+        self.attached = scene.attached.clone();
+        Ok(())
+    }
+
+    fn execute(&mut self, c: &Command) -> Result<Observation, Failure> {
+        let slot = self
+            .holding
+            .get_mut(&c.arm)
+            .ok_or_else(|| Failure::Invalid(format!("no arm `{}`", c.arm)))?;
+        let target = || {
+            c.target
+                .clone()
+                .ok_or_else(|| Failure::Invalid(format!("{} needs a target", c.kind.name())))
+        };
+        match c.kind {
+            SkillKind::Grasp => *slot = Some(target()?),
+            SkillKind::Release => *slot = None,
+            SkillKind::Insert | SkillKind::Screw | SkillKind::Shift => {
+                let t = target()?;
+                if slot.as_deref() != Some(t.as_str()) {
+                    return Err(Failure::Invalid(format!("{} does not hold {t}", c.arm)));
+                }
+                self.placed.insert(t.clone());
+                if let Some(o) = &c.other {
+                    self.attached.insert((t, o.clone()));
+                }
+            }
+            SkillKind::Unscrew | SkillKind::MultiContact => {}
+        }
+        Ok(self.observe(nominal_duration(c.kind)))
+    }
+}

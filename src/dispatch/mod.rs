@@ -1,0 +1,217 @@
+//! The skill dispatcher: runs an interpreted skill sequence on a backend, checking each skill's
+//! preconditions against the world state in the store and its effects against what the backend
+//! reports (Sec. 2.5's SkiROS loop, with the store as the world model).
+//!
+//! Skill semantics live in `queries/skills/`: `<skill>.pre.rq` (ASK: may it run now?) and
+//! `<skill>.effect.ru` (UPDATE: what it changes). Derived facts (`fa:isSecured`) come from the
+//! rules in `queries/rules/`, re-run after every skill. The world state is the named graph
+//! `<assembly>/world`; every executed skill is logged as an `fa:ExecutionRecord` in the assembly
+//! graph, so the log is exported with the plan and the skills.
+
+mod world;
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use oxigraph::model::NamedNode;
+
+use crate::backend::{Command, ExecutionBackend, Observation};
+use crate::error::{Error, Result};
+use crate::interpret::{SkillKind, SkillSequence};
+use crate::store::KnowledgeBase;
+pub use world::World;
+
+/// One executed skill.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Record {
+    /// Skill index.
+    pub index: usize,
+    /// Skill kind.
+    pub kind: SkillKind,
+    /// Acting arm.
+    pub arm: String,
+    /// Seconds from the start.
+    pub start: f64,
+    /// Seconds from the start.
+    pub end: f64,
+    /// `ok`, `skipped: …` or the failure.
+    pub outcome: String,
+}
+
+/// Why dispatching stopped.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Stop {
+    /// The skill that could not run (1-based).
+    pub index: usize,
+    /// Its description, e.g. `Insert left 02-PLATE-01:1 → 01-BASE:1`.
+    pub skill: String,
+    /// The precondition, effect or backend failure that stopped it.
+    pub reason: String,
+    /// The world state at that moment, one fact per line.
+    pub state: Vec<String>,
+}
+
+impl std::fmt::Display for Stop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "skill {} ({}) stopped: {}",
+            self.index, self.skill, self.reason
+        )?;
+        if !self.state.is_empty() {
+            write!(f, "\nworld state:\n  {}", self.state.join("\n  "))?;
+        }
+        Ok(())
+    }
+}
+
+/// What a dispatch did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Report {
+    /// The backend's name.
+    pub backend: String,
+    /// Executed (and skipped) skills, in order.
+    pub records: Vec<Record>,
+    /// `None` if every skill ran; else why it stopped.
+    pub stop: Option<Stop>,
+}
+
+fn describe(c: &Command) -> String {
+    let mut s = format!("{} {}", c.kind.name(), c.arm);
+    if let Some(t) = &c.target {
+        s.push(' ');
+        s.push_str(t);
+    }
+    if let Some(o) = &c.other {
+        s.push_str(" → ");
+        s.push_str(o);
+    }
+    s
+}
+
+/// Runs `seq` on `backend`, logging every skill into the store.
+pub fn dispatch(
+    kb: &KnowledgeBase,
+    graph: &NamedNode,
+    seq: &SkillSequence,
+    backend: &mut dyn ExecutionBackend,
+) -> Result<Report> {
+    let world = World::start(kb, graph, seq)?;
+    backend.reset(&world.scene).map_err(|f| {
+        Error::Store(format!(
+            "{} backend could not set up the scene: {f}",
+            backend.name()
+        ))
+    })?;
+    let mut records = Vec::new();
+    let mut clock = 0.0;
+    let mut stop = None;
+    for skill in &seq.skills {
+        let command = Command {
+            index: skill.index,
+            kind: skill.kind,
+            arm: skill.arm_name.clone(),
+            target: skill.target.clone(),
+            other: skill.other.clone(),
+        };
+        let stopped = |reason: String| Stop {
+            index: skill.index,
+            skill: describe(&command),
+            reason,
+            state: world.facts(kb).unwrap_or_default(),
+        };
+        if skill.kind == SkillKind::MultiContact {
+            records.push(Record {
+                index: skill.index,
+                kind: skill.kind,
+                arm: command.arm.clone(),
+                start: clock,
+                end: clock,
+                outcome: "skipped: no skill performs multi-contact actions yet".into(),
+            });
+            continue;
+        }
+        if let Some(failed) = world.precondition(kb, skill)? {
+            stop = Some(stopped(failed));
+            break;
+        }
+        let observed = match backend.execute(&command) {
+            Ok(o) => o,
+            Err(f) => {
+                records.push(Record {
+                    index: skill.index,
+                    kind: skill.kind,
+                    arm: command.arm.clone(),
+                    start: clock,
+                    end: clock,
+                    outcome: f.to_string(),
+                });
+                stop = Some(stopped(format!(
+                    "the {} backend failed: {f}",
+                    backend.name()
+                )));
+                break;
+            }
+        };
+        world.apply_effect(kb, skill)?;
+        let record = Record {
+            index: skill.index,
+            kind: skill.kind,
+            arm: command.arm.clone(),
+            start: clock,
+            end: clock + observed.duration,
+            outcome: "ok".into(),
+        };
+        clock = record.end;
+        records.push(record);
+        if let Some(mismatch) = compare(&world.predicted(kb)?, &observed) {
+            stop = Some(stopped(format!(
+                "the {} backend reports {mismatch}",
+                backend.name()
+            )));
+            break;
+        }
+    }
+    world.log(kb, graph, seq, &records)?;
+    Ok(Report {
+        backend: backend.name().to_string(),
+        records,
+        stop,
+    })
+}
+
+/// The predicted state, as the backend would report it.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Predicted {
+    /// What each arm holds.
+    pub holding: BTreeMap<String, Option<String>>,
+    /// Placed parts.
+    pub placed: BTreeSet<String>,
+    /// Attached pairs.
+    pub attached: BTreeSet<(String, String)>,
+}
+
+/// The first difference between prediction and observation, in words.
+fn compare(p: &Predicted, o: &Observation) -> Option<String> {
+    for (arm, held) in &p.holding {
+        let seen = o.holding.get(arm).cloned().flatten();
+        if &seen != held {
+            return Some(format!(
+                "arm {arm} holding {}, predicted {}",
+                seen.as_deref().unwrap_or("nothing"),
+                held.as_deref().unwrap_or("nothing")
+            ));
+        }
+    }
+    if let Some(x) = p.placed.symmetric_difference(&o.placed).next() {
+        let (said, thought) = if o.placed.contains(x) {
+            ("placed", "not")
+        } else {
+            ("not placed", "placed")
+        };
+        return Some(format!("{x} {said}, predicted {thought}"));
+    }
+    if let Some((a, b)) = p.attached.symmetric_difference(&o.attached).next() {
+        return Some(format!("a difference in whether {a} is attached to {b}"));
+    }
+    None
+}

@@ -1,0 +1,357 @@
+//! The world state in the store: the `<assembly>/world` graph, the skill files that read and
+//! change it, and the execution log.
+
+use std::collections::HashMap;
+
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+use oxigraph::model::vocab::{rdf, rdfs};
+use oxigraph::model::{GraphName, Literal, NamedNode, NamedNodeRef, Quad, Term};
+use oxigraph::sparql::{QueryResults, SparqlEvaluator};
+
+use super::{Predicted, Record};
+use crate::backend::{PartRef, Scene};
+use crate::error::{Error, Result};
+use crate::interpret::{Skill, SkillKind, SkillSequence};
+use crate::store::rows::{boolean, number, solutions, text};
+use crate::store::{iri, KnowledgeBase};
+use crate::vocab as fa;
+
+const PARTS: &str = include_str!("../../queries/dispatch/parts.rq");
+const DELIVERED: &str = include_str!("../../queries/dispatch/delivered.rq");
+const STATE: &str = include_str!("../../queries/dispatch/state.rq");
+const SECURED: &str = include_str!("../../queries/rules/secured.rq");
+
+/// The precondition (ASK) and effect (UPDATE) of a skill kind.
+fn skill_files(kind: SkillKind) -> (&'static str, &'static str, &'static str) {
+    match kind {
+        SkillKind::Grasp => (
+            "grasp",
+            include_str!("../../queries/skills/grasp.pre.rq"),
+            include_str!("../../queries/skills/grasp.effect.ru"),
+        ),
+        SkillKind::Insert => (
+            "insert",
+            include_str!("../../queries/skills/insert.pre.rq"),
+            include_str!("../../queries/skills/insert.effect.ru"),
+        ),
+        SkillKind::Screw => (
+            "screw",
+            include_str!("../../queries/skills/screw.pre.rq"),
+            include_str!("../../queries/skills/screw.effect.ru"),
+        ),
+        SkillKind::Unscrew => (
+            "unscrew",
+            include_str!("../../queries/skills/unscrew.pre.rq"),
+            include_str!("../../queries/skills/unscrew.effect.ru"),
+        ),
+        SkillKind::Shift => (
+            "shift",
+            include_str!("../../queries/skills/shift.pre.rq"),
+            include_str!("../../queries/skills/shift.effect.ru"),
+        ),
+        SkillKind::Release | SkillKind::MultiContact => (
+            "release",
+            include_str!("../../queries/skills/release.pre.rq"),
+            include_str!("../../queries/skills/release.effect.ru"),
+        ),
+    }
+}
+
+/// The world-state graph of one assembly and the names it needs.
+pub struct World {
+    graph: NamedNode,
+    assembly: NamedNode,
+    parts: HashMap<String, NamedNode>,
+    arms: HashMap<String, NamedNode>,
+    /// The starting scene, for the backend.
+    pub scene: Scene,
+}
+
+fn pose(row: &oxigraph::sparql::QuerySolution, p: &str) -> Result<Option<Isometry3<f64>>> {
+    if row.get(&*format!("{p}x")).is_none() {
+        return Ok(None);
+    }
+    let v = |s: &str| number::<f64>(row, &format!("{p}{s}"));
+    let q =
+        UnitQuaternion::from_quaternion(Quaternion::new(v("qw")?, v("qx")?, v("qy")?, v("qz")?));
+    Ok(Some(Isometry3::from_parts(
+        Translation3::new(v("x")?, v("y")?, v("z")?),
+        q,
+    )))
+}
+
+impl World {
+    /// Sets up the world graph of `assembly` for running `seq`: grounded parts placed, delivered
+    /// parts attached, arms empty.
+    pub fn start(kb: &KnowledgeBase, assembly: &NamedNode, seq: &SkillSequence) -> Result<World> {
+        let graph = iri::child_of(assembly, "world");
+        let mut parts = HashMap::new();
+        let mut scene = Scene {
+            arms: seq.cell.arms.clone(),
+            parts: Vec::new(),
+            placed: Default::default(),
+            attached: Default::default(),
+        };
+        for row in solutions(kb.query_graph(PARTS, assembly)?)? {
+            let name = text(&row, "name")?.to_string();
+            let final_pose = pose(&row, "f")?.unwrap_or_else(Isometry3::identity);
+            if boolean(&row, "grounded")? {
+                scene.placed.insert(name.clone());
+            }
+            scene.parts.push(PartRef {
+                name: name.clone(),
+                final_pose,
+                initial_pose: pose(&row, "i")?.unwrap_or(final_pose),
+                grasp: pose(&row, "g")?.unwrap_or_else(Isometry3::identity),
+            });
+            parts.insert(name, crate::store::rows::iri(&row, "part")?);
+        }
+        for row in solutions(kb.query_graph(DELIVERED, assembly)?)? {
+            scene.attached.insert((
+                text(&row, "child")?.to_string(),
+                text(&row, "parent")?.to_string(),
+            ));
+        }
+        let arms = seq
+            .cell
+            .arms
+            .iter()
+            .map(|a| (a.clone(), seq.arm_iri(assembly, a)))
+            .collect();
+        let world = World {
+            graph,
+            assembly: assembly.clone(),
+            parts,
+            arms,
+            scene,
+        };
+        let g = GraphName::NamedNode(world.graph.clone());
+        let mut quads = Vec::new();
+        for p in &world.scene.placed {
+            quads.push(Quad::new(
+                world.parts[p].clone(),
+                fa::IS_PLACED.into_owned(),
+                Literal::from(true),
+                g.clone(),
+            ));
+        }
+        for (c, p) in &world.scene.attached {
+            quads.push(Quad::new(
+                world.parts[c].clone(),
+                fa::ATTACHED_TO.into_owned(),
+                world.parts[p].clone(),
+                g.clone(),
+            ));
+        }
+        kb.write_graph(&world.graph, &quads, true)?;
+        world.derive(kb)?;
+        Ok(world)
+    }
+
+    fn bindings(&self, skill: &Skill) -> Result<String> {
+        let part = |n: &Option<String>| -> Result<String> {
+            match n {
+                None => Ok("UNDEF".into()),
+                Some(n) => self.parts.get(n).map(|p| p.to_string()).ok_or_else(|| {
+                    Error::Store(format!("skill {} names unknown part `{n}`", skill.index))
+                }),
+            }
+        };
+        let arm = self.arms.get(&skill.arm_name).ok_or_else(|| {
+            Error::Store(format!(
+                "skill {} names unknown arm `{}`",
+                skill.index, skill.arm_name
+            ))
+        })?;
+        Ok(format!(
+            "({} {} {} {} {})",
+            self.graph,
+            self.assembly,
+            arm,
+            part(&skill.target)?,
+            part(&skill.other)?
+        ))
+    }
+
+    /// `None` if the skill may run now; else the precondition that fails.
+    pub fn precondition(&self, kb: &KnowledgeBase, skill: &Skill) -> Result<Option<String>> {
+        let (name, pre, _) = skill_files(skill.kind);
+        let q = pre.replace("$BINDINGS", &self.bindings(skill)?);
+        match kb.query(&q)? {
+            QueryResults::Boolean(true) => Ok(None),
+            QueryResults::Boolean(false) => {
+                let why: Vec<&str> = pre
+                    .lines()
+                    .take_while(|l| l.starts_with('#'))
+                    .map(|l| l.trim_start_matches('#').trim())
+                    .collect();
+                Ok(Some(format!(
+                    "precondition queries/skills/{name}.pre.rq does not hold ({})",
+                    why.join(" ")
+                )))
+            }
+            _ => Err(Error::Sparql(format!(
+                "queries/skills/{name}.pre.rq is not an ASK query"
+            ))),
+        }
+    }
+
+    /// Applies the skill's effect and re-derives the rule facts.
+    pub fn apply_effect(&self, kb: &KnowledgeBase, skill: &Skill) -> Result<()> {
+        let (name, _, effect) = skill_files(skill.kind);
+        let u = effect.replace("$BINDINGS", &self.bindings(skill)?);
+        SparqlEvaluator::new()
+            .parse_update(&u)
+            .map_err(|e| Error::Sparql(format!("queries/skills/{name}.effect.ru: {e}")))?
+            .on_store(kb.store())
+            .execute()
+            .map_err(|e| Error::Sparql(format!("queries/skills/{name}.effect.ru: {e}")))?;
+        self.derive(kb)
+    }
+
+    /// Re-runs `queries/rules/secured.rq` over the world graph.
+    fn derive(&self, kb: &KnowledgeBase) -> Result<()> {
+        let q = SECURED.replace("$WORLD", &self.graph.to_string());
+        let derived: Vec<oxigraph::model::Triple> = match kb.query_graph(&q, &self.assembly)? {
+            QueryResults::Graph(t) => t
+                .collect::<std::result::Result<_, _>>()
+                .map_err(|e| Error::Sparql(e.to_string()))?,
+            _ => {
+                return Err(Error::Sparql(
+                    "queries/rules/secured.rq is not a CONSTRUCT query".into(),
+                ))
+            }
+        };
+        let g = GraphName::NamedNode(self.graph.clone());
+        let mut tx = kb.store().start_transaction()?;
+        let old: Vec<Quad> = tx
+            .quads_for_pattern(None, Some(fa::IS_SECURED.into()), None, Some(g.as_ref()))
+            .collect::<std::result::Result<_, _>>()?;
+        for q in &old {
+            tx.remove(q);
+        }
+        for t in derived {
+            tx.insert(&t.in_graph(g.clone()));
+        }
+        tx.commit()?;
+        Ok(())
+    }
+
+    fn state_rows(&self, kb: &KnowledgeBase) -> Result<Vec<(String, String, String)>> {
+        let q = STATE.replace("$WORLD", &self.graph.to_string());
+        solutions(kb.query_graph(&q, &self.assembly)?)?
+            .iter()
+            .map(|r| {
+                let b = if r.get("b").is_some() {
+                    text(r, "b")?.to_string()
+                } else {
+                    String::new()
+                };
+                Ok((text(r, "fact")?.to_string(), text(r, "a")?.to_string(), b))
+            })
+            .collect()
+    }
+
+    /// The state the skill files predict, in the backend's terms.
+    pub fn predicted(&self, kb: &KnowledgeBase) -> Result<Predicted> {
+        let mut p = Predicted {
+            holding: self.scene.arms.iter().map(|a| (a.clone(), None)).collect(),
+            ..Default::default()
+        };
+        for (fact, a, b) in self.state_rows(kb)? {
+            match fact.as_str() {
+                "holds" => {
+                    p.holding.insert(a, Some(b));
+                }
+                "placed" => {
+                    p.placed.insert(a);
+                }
+                "attached" => {
+                    p.attached.insert((a, b));
+                }
+                _ => {}
+            }
+        }
+        Ok(p)
+    }
+
+    /// The world state as sentences, for failure reports.
+    pub fn facts(&self, kb: &KnowledgeBase) -> Result<Vec<String>> {
+        Ok(self
+            .state_rows(kb)?
+            .into_iter()
+            .map(|(f, a, b)| match f.as_str() {
+                "holds" => format!("{a} holds {b}"),
+                "attached" => format!("{a} is attached to {b}"),
+                other => format!("{a} is {other}"),
+            })
+            .collect())
+    }
+
+    /// Writes the execution log into the assembly graph, replacing an earlier one.
+    pub fn log(
+        &self,
+        kb: &KnowledgeBase,
+        assembly: &NamedNode,
+        seq: &SkillSequence,
+        records: &[Record],
+    ) -> Result<()> {
+        let g = GraphName::NamedNode(assembly.clone());
+        let quad = |s: &NamedNode, p: NamedNodeRef<'_>, o: Term| {
+            Quad::new(s.clone(), p.into_owned(), o, g.clone())
+        };
+        let mut tx = kb.store().start_transaction()?;
+        let old: Vec<Quad> = tx
+            .quads_for_pattern(
+                None,
+                Some(rdf::TYPE),
+                Some(fa::EXECUTION_RECORD.into()),
+                Some(g.as_ref()),
+            )
+            .collect::<std::result::Result<_, _>>()?;
+        for r in old {
+            let theirs: Vec<Quad> = tx
+                .quads_for_pattern(Some(r.subject.as_ref()), None, None, Some(g.as_ref()))
+                .collect::<std::result::Result<_, _>>()?;
+            for q in &theirs {
+                tx.remove(q);
+            }
+        }
+        for r in records {
+            let n = iri::child_of(assembly, &format!("execution/{}", r.index));
+            tx.insert(&quad(
+                &n,
+                rdf::TYPE,
+                fa::EXECUTION_RECORD.into_owned().into(),
+            ));
+            tx.insert(&quad(
+                &n,
+                rdf::TYPE,
+                NamedNodeRef::new_unchecked("http://www.w3.org/2002/07/owl#NamedIndividual")
+                    .into_owned()
+                    .into(),
+            ));
+            tx.insert(&quad(
+                &n,
+                rdfs::LABEL,
+                Literal::new_simple_literal(format!("{} {} {}", r.index, r.kind.name(), r.arm))
+                    .into(),
+            ));
+            tx.insert(&quad(
+                &n,
+                fa::LOGGED_SKILL,
+                seq.skill_iri(assembly, r.index).into(),
+            ));
+            tx.insert(&quad(&n, fa::ACTING_ARM, self.arms[&r.arm].clone().into()));
+            tx.insert(&quad(&n, fa::START_TIME, Literal::from(r.start).into()));
+            tx.insert(&quad(&n, fa::END_TIME, Literal::from(r.end).into()));
+            tx.insert(&quad(
+                &n,
+                fa::OUTCOME,
+                Literal::new_simple_literal(&r.outcome).into(),
+            ));
+        }
+        tx.commit()?;
+        Ok(())
+    }
+}
