@@ -29,7 +29,14 @@
 //!   Not promised (pinned by [`cad_order_breaks_offset_ties`] and
 //!   [`cad_order_orders_contact_groups`], so that a change is deliberate): with a tie, or with
 //!   far ends that do not touch, swapping two relations at one part swaps their actions, whatever
-//!   the offsets.
+//!   the offsets. Within a group, ties follow the order Group collected the group in, which is
+//!   not always CAD order ([`offset_ties_keep_cad_order_within_a_group`], ignored: a known
+//!   discrepancy with docs/thesis-reproduction.md).
+//!
+//! Ignored tests record known limitations, each with a minimal reproduction and what happens
+//! today: IdentifyAffected redoing untouched neighbours, the tie order above, and the walk's
+//! recursion overflowing the stack on deep chains. `cargo test --test plan_properties --
+//! --ignored` shows them failing.
 
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -472,6 +479,64 @@ fn cad_order_orders_contact_groups() {
     let swapped = plan_ok(&two_blocks(false, [5.0, 1.0], true), "groups, swapped");
     assert_eq!(children(&straight), ["A:1", "B:1"]);
     assert_eq!(children(&swapped), ["B:1", "A:1"]);
+}
+
+#[test]
+fn offset_ties_keep_cad_order_in_a_large_group() {
+    // Alg. 5.5 sorts stably: 40 touching screws on one plate, every other one delivered
+    // pre-satisfied (offset 3) and the rest at 6, collected in one sweep. The delivered ones
+    // come first, each half in CAD order. (A small or presorted group would not notice an
+    // unstable sort: it is stable on such inputs by accident.)
+    let screws: Vec<(usize, Option<usize>)> =
+        (0..40).map(|k| (0, (k % 2 == 0).then_some(1))).collect();
+    let spec = Spec {
+        features: vec![Feature::Fan { at: 0, screws }],
+        snapshots: 2,
+    };
+    let got = plan_ok(
+        &Gen::new(Layout::Touching, false).build("ties", &spec),
+        "ties",
+    );
+    let first: Vec<&str> = got
+        .iter()
+        .filter(|r| r.5 == "1" && r.0 == "Plate:1")
+        .map(|r| r.1.as_str())
+        .collect();
+    let want: Vec<String> = (1..=40)
+        .step_by(2)
+        .chain((2..=40).step_by(2))
+        .map(|k| format!("Screw:{k}"))
+        .collect();
+    assert_eq!(first, want, "\n{}", show(&got));
+}
+
+/// docs/thesis-reproduction.md (reading 1) says offset ties keep CAD order. They keep the order
+/// in which Group (src/plan/order.rs `group`) *collected* the group, which is CAD order only when
+/// the group closes in one sweep of the pool. Three blocks in a row, A | C | B (A touches C, C
+/// touches B, A does not touch B), declared A, B, C, all at offset 0: the first sweep collects
+/// A, C, the second B, and the plan is A, C, B.
+#[test]
+#[ignore = "docs say ties keep CAD order; the order Group collects a group in decides"]
+fn offset_ties_keep_cad_order_within_a_group() {
+    let mut parts = vec![json!({"name": "Base:1", "grounded": true,
+        "pose": {"position": [30, 0, 5]}, "shape": {"box": {"size": [100, 40, 10]}}})];
+    let mut relations = Vec::new();
+    for (i, (block, x)) in [("A:1", 10.0), ("B:1", 50.0), ("C:1", 30.0)]
+        .into_iter()
+        .enumerate()
+    {
+        parts.push(json!({"name": block, "pose": {"position": [x, 0, 20]},
+            "shape": {"box": {"size": [20, 20, 20]}}}));
+        relations.push(json!({"name": format!("Mate:{}", i + 1), "type": "mate",
+            "parent": "Base:1", "child": block,
+            "parent_surface": {"point": [x - 30.0, 0, 5], "normal": [0, 0, 1]},
+            "child_surface": {"point": [0, 0, -10], "normal": [0, 0, -1]}}));
+    }
+    let doc = json!({"flexasm": "assembly/1", "name": "three-blocks", "length_unit": "mm",
+        "parts": parts, "relations": relations});
+    let got = plan_ok(&doc, "three blocks");
+    // Today: A:1, C:1, B:1.
+    assert_eq!(children(&got), ["A:1", "B:1", "C:1"], "\n{}", show(&got));
 }
 
 // ---------------------------------------------------------------------------------------------

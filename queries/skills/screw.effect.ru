@@ -1,4 +1,6 @@
-# Screwing places ?target in ?other like inserting; whether it secures is derived by the rules.
+# Screwing places ?target in ?other like inserting, and the skill lets go of the screw once it is
+# tight (Sec. 7.2.2: no separate release); whether it secures parts is derived by the rules.
 PREFIX fa: <https://flexasm.org/ontology/assembly_base#>
+DELETE { GRAPH ?world { ?arm fa:holds ?target } }
 INSERT { GRAPH ?world { ?target fa:isPlaced true ; fa:attachedTo ?other } }
 WHERE { VALUES (?world ?asm ?arm ?target ?other) { $BINDINGS } }

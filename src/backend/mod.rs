@@ -51,10 +51,10 @@ pub struct Command {
     pub kind: SkillKind,
     /// Acting arm.
     pub arm: String,
-    /// The part acted on.
-    pub target: Option<String>,
-    /// The part it goes into, onto or within.
-    pub other: Option<String>,
+    /// The part the arm grasps, releases or moves.
+    pub part: Option<String>,
+    /// The part it is moved onto, into or within.
+    pub onto: Option<String>,
 }
 
 /// What the backend reports after a skill.

@@ -23,6 +23,23 @@ impl SymbolicBackend {
         Self::default()
     }
 
+    /// A part attached, through other parts, to a placed part is in place too.
+    fn settle(&mut self) {
+        loop {
+            let more: Vec<String> = self
+                .attached
+                .iter()
+                .flat_map(|(a, b)| [(a, b), (b, a)])
+                .filter(|(a, b)| self.placed.contains(*b) && !self.placed.contains(*a))
+                .map(|(a, _)| a.clone())
+                .collect();
+            if more.is_empty() {
+                return;
+            }
+            self.placed.extend(more);
+        }
+    }
+
     fn observe(&self, duration: f64) -> Observation {
         Observation {
             holding: self.holding.clone(),
@@ -55,6 +72,7 @@ impl ExecutionBackend for SymbolicBackend {
         self.holding = scene.arms.iter().map(|a| (a.clone(), None)).collect();
         self.placed = scene.placed.clone();
         self.attached = scene.attached.clone();
+        self.settle();
         Ok(())
     }
 
@@ -64,7 +82,7 @@ impl ExecutionBackend for SymbolicBackend {
             .get_mut(&c.arm)
             .ok_or_else(|| Failure::Invalid(format!("no arm `{}`", c.arm)))?;
         let target = || {
-            c.target
+            c.part
                 .clone()
                 .ok_or_else(|| Failure::Invalid(format!("{} needs a target", c.kind.name())))
         };
@@ -77,12 +95,16 @@ impl ExecutionBackend for SymbolicBackend {
                     return Err(Failure::Invalid(format!("{} does not hold {t}", c.arm)));
                 }
                 self.placed.insert(t.clone());
-                if let Some(o) = &c.other {
+                if let Some(o) = &c.onto {
                     self.attached.insert((t, o.clone()));
+                }
+                if c.kind == SkillKind::Screw {
+                    *slot = None; // the screw skill lets go of the screw once it is tight
                 }
             }
             SkillKind::Unscrew | SkillKind::MultiContact => {}
         }
+        self.settle();
         Ok(self.observe(nominal_duration(c.kind)))
     }
 }

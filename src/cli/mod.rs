@@ -430,8 +430,8 @@ pub fn interpret_checked(
     flexasm::plan::plan_assembly(kb, graph)?;
     let cell = flexasm::interpret::Cell::with_arms(arms);
     let seq = flexasm::interpret::interpret(kb, graph, &cell)?;
-    let grounded = flexasm::interpret::load(kb, graph)?.grounded;
-    let violations = flexasm::interpret::checks::check(&seq, &grounded);
+    let view = flexasm::interpret::load(kb, graph)?;
+    let violations = flexasm::interpret::checks::check(&seq, &view.grounded, &view.delivered());
     Ok((seq, violations))
 }
 

@@ -1,7 +1,6 @@
-//! `flexasm run`: the batch job. Each input is imported, planned, validated and exported on its
-//! own; a failing input is reported and the others still complete.
-//!
-//! Later stages extend the job (interpret, execute); each adds a column to the summary.
+//! `flexasm run`: the batch job. Each input is imported, planned, interpreted for the cell,
+//! checked, dispatched on the symbolic backend, validated and exported on its own; a failing
+//! input is reported and the others still complete.
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -11,6 +10,7 @@ use std::time::Instant;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
+use flexasm::backend::SymbolicBackend;
 use flexasm::error::{Error, Result};
 use flexasm::export::{self, ExportFormat};
 use flexasm::import;
@@ -33,6 +33,9 @@ pub struct RunArgs {
     /// Export the schema's axioms into each file instead of importing it.
     #[arg(long)]
     standalone: bool,
+    /// Arms of the cell the plan is interpreted for.
+    #[arg(long, default_value_t = 2)]
+    arms: usize,
     /// No progress bar.
     #[arg(short, long)]
     quiet: bool,
@@ -41,7 +44,7 @@ pub struct RunArgs {
 /// What happened to one input.
 struct Outcome {
     input: PathBuf,
-    result: Result<(AssemblySummary, usize, PathBuf)>,
+    result: Result<Done>,
     seconds: f64,
 }
 
@@ -73,20 +76,43 @@ fn expand(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
     Ok(out)
 }
 
-fn process(
-    kb: &KnowledgeBase,
-    input: &Path,
-    args: &RunArgs,
-) -> Result<(AssemblySummary, usize, PathBuf)> {
-    let summary = import::import_path(kb, input, false)?;
-    let graph = kb.resolve_assembly(&summary.graph)?;
-    let plan = flexasm::plan::plan_assembly(kb, &graph)?;
+/// What the job produced for one input.
+struct Done {
+    summary: AssemblySummary,
+    actions: usize,
+    skills: usize,
+    file: PathBuf,
+}
+
+/// import → plan → interpret (with the experts' checks) → dispatch on the symbolic backend →
+/// validate → export.
+fn process(kb: &KnowledgeBase, input: &Path, args: &RunArgs) -> Result<Done> {
+    let imported = import::import_path(kb, input, false)?;
+    let graph = kb.resolve_assembly(&imported.graph)?;
+    let (seq, violations) = super::interpret_checked(kb, &graph, args.arms)?;
+    if let Some(v) = violations.first() {
+        return Err(Error::Usage(format!(
+            "{}: the skill sequence fails a check: {v}",
+            input.display()
+        )));
+    }
+    let mut backend = SymbolicBackend::new();
+    let report = flexasm::dispatch::dispatch(kb, &graph, &seq, &mut backend)?;
+    if let Some(stop) = report.stop {
+        return Err(Error::Usage(format!("{}: {stop}", input.display())));
+    }
+    let actions = flexasm::plan::derive(kb, &graph)?.actions.len();
     let summary = kb.summary(&graph)?;
     super::check_stored(kb, &summary)?;
     let bytes = export::export(kb, &graph, ExportFormat::RdfXml, args.standalone)?;
     let file = args.out.join(format!("{}.owl", summary.name));
     std::fs::write(&file, bytes).map_err(|e| Error::io(&file, e))?;
-    Ok((summary, plan.actions.len(), file))
+    Ok(Done {
+        summary,
+        actions,
+        skills: seq.skills.len(),
+        file,
+    })
 }
 
 /// Runs the batch; returns 1 if any input failed.
@@ -143,6 +169,7 @@ pub fn run(kb: &KnowledgeBase, args: RunArgs) -> Result<i32> {
         "relations",
         "snapshots",
         "actions",
+        "skills",
         "triples",
         "export",
         "seconds",
@@ -156,21 +183,23 @@ pub fn run(kb: &KnowledgeBase, args: RunArgs) -> Result<i32> {
     for (_, o) in &outcomes {
         let secs = format!("{:.3}", o.seconds);
         match &o.result {
-            Ok((s, actions, file)) => rows.push(vec![
+            Ok(d) => rows.push(vec![
                 o.input.display().to_string(),
-                s.name.clone(),
-                s.parts.to_string(),
-                s.relations.to_string(),
-                s.snapshots.to_string(),
-                actions.to_string(),
-                s.triples.to_string(),
-                file.display().to_string(),
+                d.summary.name.clone(),
+                d.summary.parts.to_string(),
+                d.summary.relations.to_string(),
+                d.summary.snapshots.to_string(),
+                d.actions.to_string(),
+                d.skills.to_string(),
+                d.summary.triples.to_string(),
+                d.file.display().to_string(),
                 secs,
                 "ok".into(),
             ]),
             Err(e) => {
                 rows.push(vec![
                     o.input.display().to_string(),
+                    "-".into(),
                     "-".into(),
                     "-".into(),
                     "-".into(),

@@ -77,11 +77,11 @@ pub struct Report {
 
 fn describe(c: &Command) -> String {
     let mut s = format!("{} {}", c.kind.name(), c.arm);
-    if let Some(t) = &c.target {
+    if let Some(t) = &c.part {
         s.push(' ');
         s.push_str(t);
     }
-    if let Some(o) = &c.other {
+    if let Some(o) = &c.onto {
         s.push_str(" → ");
         s.push_str(o);
     }
@@ -109,9 +109,9 @@ pub fn dispatch(
         let command = Command {
             index: skill.index,
             kind: skill.kind,
-            arm: skill.arm_name.clone(),
-            target: skill.target.clone(),
-            other: skill.other.clone(),
+            arm: skill.arm_name.clone().unwrap_or_default(),
+            part: skill.moved().map(str::to_string),
+            onto: skill.onto().map(str::to_string),
         };
         let stopped = |reason: String| Stop {
             index: skill.index,

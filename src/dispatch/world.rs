@@ -20,6 +20,7 @@ const PARTS: &str = include_str!("../../queries/dispatch/parts.rq");
 const DELIVERED: &str = include_str!("../../queries/dispatch/delivered.rq");
 const STATE: &str = include_str!("../../queries/dispatch/state.rq");
 const SECURED: &str = include_str!("../../queries/rules/secured.rq");
+const PLACED: &str = include_str!("../../queries/rules/placed.rq");
 
 /// The precondition (ASK) and effect (UPDATE) of a skill kind.
 fn skill_files(kind: SkillKind) -> (&'static str, &'static str, &'static str) {
@@ -149,7 +150,7 @@ impl World {
     }
 
     fn bindings(&self, skill: &Skill) -> Result<String> {
-        let part = |n: &Option<String>| -> Result<String> {
+        let part = |n: Option<&str>| -> Result<String> {
             match n {
                 None => Ok("UNDEF".into()),
                 Some(n) => self.parts.get(n).map(|p| p.to_string()).ok_or_else(|| {
@@ -157,10 +158,11 @@ impl World {
                 }),
             }
         };
-        let arm = self.arms.get(&skill.arm_name).ok_or_else(|| {
+        let arm_name = skill.arm_name.clone().unwrap_or_default();
+        let arm = self.arms.get(&arm_name).ok_or_else(|| {
             Error::Store(format!(
                 "skill {} names unknown arm `{}`",
-                skill.index, skill.arm_name
+                skill.index, arm_name
             ))
         })?;
         Ok(format!(
@@ -168,8 +170,8 @@ impl World {
             self.graph,
             self.assembly,
             arm,
-            part(&skill.target)?,
-            part(&skill.other)?
+            part(skill.moved())?,
+            part(skill.onto())?
         ))
     }
 
@@ -209,23 +211,21 @@ impl World {
         self.derive(kb)
     }
 
-    /// Re-runs `queries/rules/secured.rq` over the world graph.
+    /// Re-runs the rules `queries/rules/placed.rq` (added to the world state) and
+    /// `queries/rules/secured.rq` (recomputed) over the world graph.
     fn derive(&self, kb: &KnowledgeBase) -> Result<()> {
-        let q = SECURED.replace("$WORLD", &self.graph.to_string());
-        let derived: Vec<oxigraph::model::Triple> = match kb.query_graph(&q, &self.assembly)? {
-            QueryResults::Graph(t) => t
-                .collect::<std::result::Result<_, _>>()
-                .map_err(|e| Error::Sparql(e.to_string()))?,
-            _ => {
-                return Err(Error::Sparql(
-                    "queries/rules/secured.rq is not a CONSTRUCT query".into(),
-                ))
-            }
-        };
+        let placed = self.run_rule(kb, PLACED, "placed")?;
+        let g = GraphName::NamedNode(self.graph.clone());
+        let mut tx = kb.store().start_transaction()?;
+        for t in placed {
+            tx.insert(&t.in_graph(g.clone()));
+        }
+        tx.commit()?;
+        let derived = self.run_rule(kb, SECURED, "secured")?;
         let g = GraphName::NamedNode(self.graph.clone());
         let mut tx = kb.store().start_transaction()?;
         let old: Vec<Quad> = tx
-            .quads_for_pattern(None, Some(fa::IS_SECURED.into()), None, Some(g.as_ref()))
+            .quads_for_pattern(None, Some(fa::IS_SECURED), None, Some(g.as_ref()))
             .collect::<std::result::Result<_, _>>()?;
         for q in &old {
             tx.remove(q);
@@ -235,6 +235,23 @@ impl World {
         }
         tx.commit()?;
         Ok(())
+    }
+
+    fn run_rule(
+        &self,
+        kb: &KnowledgeBase,
+        rule: &str,
+        name: &str,
+    ) -> Result<Vec<oxigraph::model::Triple>> {
+        let q = rule.replace("$WORLD", &self.graph.to_string());
+        match kb.query_graph(&q, &self.assembly)? {
+            QueryResults::Graph(t) => t
+                .collect::<std::result::Result<_, _>>()
+                .map_err(|e| Error::Sparql(e.to_string())),
+            _ => Err(Error::Sparql(format!(
+                "queries/rules/{name}.rq is not a CONSTRUCT query"
+            ))),
+        }
     }
 
     fn state_rows(&self, kb: &KnowledgeBase) -> Result<Vec<(String, String, String)>> {
@@ -342,7 +359,9 @@ impl World {
                 fa::LOGGED_SKILL,
                 seq.skill_iri(assembly, r.index).into(),
             ));
-            tx.insert(&quad(&n, fa::ACTING_ARM, self.arms[&r.arm].clone().into()));
+            if let Some(arm) = self.arms.get(&r.arm) {
+                tx.insert(&quad(&n, fa::ACTING_ARM, arm.clone().into()));
+            }
             tx.insert(&quad(&n, fa::START_TIME, Literal::from(r.start).into()));
             tx.insert(&quad(&n, fa::END_TIME, Literal::from(r.end).into()));
             tx.insert(&quad(

@@ -38,10 +38,17 @@ impl std::fmt::Display for Violation {
     }
 }
 
-/// Runs every check; `grounded` parts are in place from the start.
-pub fn check(seq: &SkillSequence, grounded: &[String]) -> Vec<Violation> {
+/// Runs every check. `grounded` parts are in place from the start; `delivered` pairs
+/// (part, other) arrive already attached (pre-satisfied relations).
+pub fn check(
+    seq: &SkillSequence,
+    grounded: &[String],
+    delivered: &[(String, String)],
+) -> Vec<Violation> {
     let mut holding: Vec<Option<String>> = vec![None; seq.cell.arms.len()];
-    let mut placed: BTreeSet<String> = grounded.iter().cloned().collect();
+    // Parts stand on what they are attached to: a part is supported when its attachments lead to
+    // a grounded part or to a part an arm holds (a subassembly on a held parent).
+    let mut attached: BTreeSet<(String, String)> = delivered.iter().cloned().collect();
     let mut out = Vec::new();
     for s in &seq.skills {
         let mut fail = |check, message: String| {
@@ -51,8 +58,9 @@ pub fn check(seq: &SkillSequence, grounded: &[String]) -> Vec<Violation> {
                 message,
             })
         };
-        let arm = &seq.cell.arms[s.arm];
-        let target = s.target.clone().unwrap_or_default();
+        let Some(arm_index) = s.arm else { continue };
+        let arm = &seq.cell.arms[arm_index];
+        let target = s.moved().unwrap_or_default().to_string();
         match s.kind {
             SkillKind::Grasp => {
                 if grounded.contains(&target) {
@@ -61,7 +69,7 @@ pub fn check(seq: &SkillSequence, grounded: &[String]) -> Vec<Violation> {
                         format!("{arm} grasps the grounded part {target}"),
                     );
                 }
-                if let Some(held) = &holding[s.arm] {
+                if let Some(held) = &holding[arm_index] {
                     fail(
                         ARM_NOT_EMPTY,
                         format!("{arm} grasps {target} while holding {held}"),
@@ -71,17 +79,17 @@ pub fn check(seq: &SkillSequence, grounded: &[String]) -> Vec<Violation> {
                     .iter()
                     .position(|h| h.as_deref() == Some(target.as_str()))
                 {
-                    if other != s.arm {
+                    if other != arm_index {
                         fail(
                             DOUBLE_HOLD,
                             format!("{target} is already held by {}", seq.cell.arms[other]),
                         );
                     }
                 }
-                holding[s.arm] = Some(target);
+                holding[arm_index] = Some(target);
             }
             SkillKind::Insert | SkillKind::Screw | SkillKind::Shift | SkillKind::Unscrew => {
-                if holding[s.arm].as_deref() != Some(target.as_str()) {
+                if holding[arm_index].as_deref() != Some(target.as_str()) {
                     fail(
                         NOT_GRASPED,
                         format!(
@@ -90,12 +98,8 @@ pub fn check(seq: &SkillSequence, grounded: &[String]) -> Vec<Violation> {
                         ),
                     );
                 }
-                if let Some(other) = &s.other {
-                    let held = holding
-                        .iter()
-                        .enumerate()
-                        .any(|(i, h)| i != s.arm && h.as_deref() == Some(other.as_str()));
-                    if !placed.contains(other) && !held {
+                if let Some(other) = s.onto() {
+                    if !supported(other, grounded, &attached, &holding, Some(arm_index)) {
                         fail(
                             NOTHING_TO_PLACE_ON,
                             format!(
@@ -103,19 +107,22 @@ pub fn check(seq: &SkillSequence, grounded: &[String]) -> Vec<Violation> {
                             ),
                         );
                     }
+                    if matches!(s.kind, SkillKind::Insert | SkillKind::Screw) {
+                        attached.insert((target.clone(), other.to_string()));
+                    }
                 }
-                if s.kind != SkillKind::Unscrew {
-                    placed.insert(target);
+                if s.kind == SkillKind::Screw {
+                    holding[arm_index] = None; // the screw skill lets go of the screw itself
                 }
             }
             SkillKind::Release => {
-                // A part inserted onto a part another arm holds counts as placed: in a subassembly
-                // every part is let go right after it is stacked (Sec. 5.1.5).
-                if let Some(held) = holding[s.arm].take() {
-                    if !placed.contains(&held) {
+                if let Some(held) = holding[arm_index].take() {
+                    if !supported(&held, grounded, &attached, &holding, None) {
                         fail(
                             RELEASED_TOO_EARLY,
-                            format!("{arm} lets go of {held}, which is not placed"),
+                            format!(
+                                "{arm} lets go of {held}, which rests on nothing placed or held"
+                            ),
                         );
                     }
                 }
@@ -124,4 +131,41 @@ pub fn check(seq: &SkillSequence, grounded: &[String]) -> Vec<Violation> {
         }
     }
     out
+}
+
+/// Whether `part` is connected through attachments to a grounded part or to a part held by an
+/// arm other than `except`.
+fn supported(
+    part: &str,
+    grounded: &[String],
+    attached: &BTreeSet<(String, String)>,
+    holding: &[Option<String>],
+    except: Option<usize>,
+) -> bool {
+    let held = |p: &str| {
+        holding
+            .iter()
+            .enumerate()
+            .any(|(i, h)| Some(i) != except && h.as_deref() == Some(p))
+    };
+    let mut seen: BTreeSet<&str> = BTreeSet::from([part]);
+    let mut todo = vec![part];
+    while let Some(p) = todo.pop() {
+        if grounded.iter().any(|g| g == p) || held(p) {
+            return true;
+        }
+        for (a, b) in attached {
+            let next = if a == p {
+                b.as_str()
+            } else if b == p {
+                a.as_str()
+            } else {
+                continue;
+            };
+            if seen.insert(next) {
+                todo.push(next);
+            }
+        }
+    }
+    false
 }

@@ -23,6 +23,7 @@ const ACTIONS: &str = include_str!("../../queries/interpret/actions.rq");
 const RELATED: &str = include_str!("../../queries/interpret/related_children.rq");
 const GROUNDED: &str = include_str!("../../queries/interpret/grounded.rq");
 const CONTACTS: &str = include_str!("../../queries/interpret/contacts.rq");
+const STRATEGY: &str = include_str!("../../queries/interpret/strategy.rq");
 const SHIFT_RULE: &str = include_str!("../../queries/rules/shift.rq");
 
 /// One plan action, as the interpretation reads it.
@@ -61,6 +62,19 @@ pub struct PlanView {
     pub grounded: Vec<String>,
     /// Per snapshot index, the touching part pairs (names, sorted pair).
     pub contacts: std::collections::BTreeMap<usize, std::collections::BTreeSet<(String, String)>>,
+    /// The assembly's plan strategy (`general` or `block-world`).
+    pub strategy: String,
+}
+
+impl PlanView {
+    /// Parts delivered attached to another (pre-satisfied actions): (child, parent).
+    pub fn delivered(&self) -> Vec<(String, String)> {
+        self.actions
+            .iter()
+            .filter(|a| a.presat && !a.undo)
+            .map(|a| (a.child.clone(), a.parent.clone()))
+            .collect()
+    }
 }
 
 /// An interpreted plan.
@@ -156,17 +170,23 @@ pub fn load(kb: &KnowledgeBase, graph: &NamedNode) -> Result<PlanView> {
             .or_default()
             .insert(pair);
     }
+    let strategy = solutions(kb.query_graph(STRATEGY, graph)?)?
+        .first()
+        .map(|r| text(r, "strategy").map(str::to_string))
+        .transpose()?
+        .unwrap_or_else(|| "general".into());
     Ok(PlanView {
         actions,
         grounded,
         contacts,
+        strategy,
     })
 }
 
 /// Interprets the stored plan of `graph` for `cell`, and writes the skill sequence back.
 pub fn interpret(kb: &KnowledgeBase, graph: &NamedNode, cell: &Cell) -> Result<SkillSequence> {
     let view = load(kb, graph)?;
-    let skills = algorithm::interpret(&view, cell)?;
+    let skills = algorithm::interpret(&view, cell, view.strategy == "block-world")?;
     let seq = SkillSequence {
         cell: cell.clone(),
         skills,
@@ -247,11 +267,9 @@ pub fn write(kb: &KnowledgeBase, graph: &NamedNode, seq: &SkillSequence) -> Resu
             fa::SKILL_INDEX,
             Literal::new_typed_literal(s.index.to_string(), xsd::INTEGER).into(),
         ));
-        quads.push(quad(
-            &n,
-            fa::ACTING_ARM,
-            seq.arm_iri(graph, &s.arm_name).into(),
-        ));
+        if let Some(arm) = &s.arm_name {
+            quads.push(quad(&n, fa::ACTING_ARM, seq.arm_iri(graph, arm).into()));
+        }
         if let Some(t) = &s.target {
             quads.push(quad(&n, fa::SKILL_TARGET, part(t).into()));
         }

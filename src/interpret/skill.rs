@@ -45,7 +45,7 @@ impl SkillKind {
             SkillKind::Unscrew => "Unscrew",
             SkillKind::Shift => "Shift",
             SkillKind::Release => "Release",
-            SkillKind::MultiContact => "MultiContact",
+            SkillKind::MultiContact => "Multi",
         }
     }
 
@@ -75,20 +75,48 @@ pub struct Skill {
     pub index: usize,
     /// What to do.
     pub kind: SkillKind,
-    /// Which arm (index into [`Cell::arms`]).
+    /// Which arm (index into [`Cell::arms`]); none for the multi-contact placeholder.
     #[serde(skip)]
-    pub arm: usize,
+    pub arm: Option<usize>,
     /// The arm's name.
     #[serde(rename = "arm")]
-    pub arm_name: String,
-    /// The part acted on.
+    pub arm_name: Option<String>,
+    /// The Target column: the part grasped or released, or for Insert, Screw, Shift and
+    /// Unscrew the part approached (held or placed), as the thesis's tables write it.
     pub target: Option<String>,
-    /// The part it goes into, onto or within.
+    /// The Other target column: for Insert, Screw, Shift and Unscrew the part the arm moves.
     pub other: Option<String>,
     /// The plan action executed (1-based), if any.
+    #[serde(skip)]
     pub action: Option<usize>,
+    /// The Action column: the action's number, or `u+r` for the redo of an undo→redo pair.
+    #[serde(rename = "action")]
+    pub label: Option<String>,
     /// The action's snapshot name.
     pub snapshot: Option<String>,
+}
+
+impl Skill {
+    /// The part the arm moves: the grasped or released part, or the part inserted, screwed,
+    /// shifted or unscrewed.
+    pub fn moved(&self) -> Option<&str> {
+        match self.kind {
+            SkillKind::Insert | SkillKind::Screw | SkillKind::Shift | SkillKind::Unscrew => {
+                self.other.as_deref()
+            }
+            _ => self.target.as_deref(),
+        }
+    }
+
+    /// The part it is moved onto, into or within (none for Grasp and Release).
+    pub fn onto(&self) -> Option<&str> {
+        match self.kind {
+            SkillKind::Insert | SkillKind::Screw | SkillKind::Shift | SkillKind::Unscrew => {
+                self.target.as_deref()
+            }
+            _ => None,
+        }
+    }
 }
 
 /// The robot cell: its arms by name, main arm first.
@@ -131,10 +159,10 @@ pub fn cells(s: &Skill) -> [String; 7] {
     [
         s.index.to_string(),
         s.kind.name().to_string(),
-        s.arm_name.clone(),
+        s.arm_name.clone().unwrap_or_default(),
         s.target.clone().unwrap_or_default(),
         s.other.clone().unwrap_or_default(),
-        s.action.map(|a| a.to_string()).unwrap_or_default(),
+        s.label.clone().unwrap_or_default(),
         s.snapshot.clone().unwrap_or_default(),
     ]
 }

@@ -1,0 +1,183 @@
+//! The dispatcher checks preconditions in the store, compares effects with the backend, and
+//! stops with a report naming the skill, the fact and the state; the experts' checks catch a
+//! broken skill list.
+
+use std::path::Path;
+
+use flexasm::backend::{Command, ExecutionBackend, Failure, Observation, Scene, SymbolicBackend};
+use flexasm::dispatch::dispatch;
+use flexasm::import::import_path;
+use flexasm::interpret::{checks, Cell, Skill, SkillKind, SkillSequence};
+use flexasm::KnowledgeBase;
+
+fn switch() -> (KnowledgeBase, oxigraph::model::NamedNode) {
+    let kb = KnowledgeBase::new().unwrap();
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/thesis/switch.json");
+    let s = import_path(&kb, &path, false).unwrap();
+    let g = kb.resolve_assembly(&s.graph).unwrap();
+    flexasm::plan::plan_assembly(&kb, &g).unwrap();
+    (kb, g)
+}
+
+/// A skill moving `moved` (onto `onto`), written in the thesis's Target/Other columns.
+fn skill(
+    index: usize,
+    kind: SkillKind,
+    arm: usize,
+    moved: Option<&str>,
+    onto: Option<&str>,
+) -> Skill {
+    let cell = Cell::with_arms(2);
+    let (target, other) = match onto {
+        Some(o) => (Some(o), moved),
+        None => (moved, None),
+    };
+    Skill {
+        index,
+        kind,
+        arm: Some(arm),
+        arm_name: Some(cell.arms[arm].clone()),
+        target: target.map(str::to_string),
+        other: other.map(str::to_string),
+        action: Some(1),
+        label: Some("1".into()),
+        snapshot: Some("1".into()),
+    }
+}
+
+fn sequence(skills: Vec<Skill>) -> SkillSequence {
+    SkillSequence {
+        cell: Cell::with_arms(2),
+        skills,
+    }
+}
+
+fn good() -> SkillSequence {
+    sequence(vec![
+        skill(1, SkillKind::Grasp, 0, Some("Baton:1"), None),
+        skill(2, SkillKind::Insert, 0, Some("Baton:1"), Some("Case:1")),
+        skill(3, SkillKind::Grasp, 1, Some("Pin:1"), None),
+        skill(4, SkillKind::Insert, 1, Some("Pin:1"), Some("Baton:1")),
+        skill(5, SkillKind::Release, 1, Some("Pin:1"), None),
+        skill(6, SkillKind::Release, 0, Some("Baton:1"), None),
+    ])
+}
+
+#[test]
+fn a_correct_sequence_runs_and_is_logged() {
+    let (kb, g) = switch();
+    let seq = good();
+    flexasm::interpret::write(&kb, &g, &seq).unwrap();
+    let report = dispatch(&kb, &g, &seq, &mut SymbolicBackend::new()).unwrap();
+    assert!(report.stop.is_none(), "{:?}", report.stop);
+    assert_eq!(report.records.len(), 6);
+    assert!(report
+        .records
+        .windows(2)
+        .all(|w| w[0].end <= w[1].start + 1e-12));
+    let q = "PREFIX fa: <https://flexasm.org/ontology/assembly_base#> SELECT (COUNT(?r) AS ?n) { GRAPH ?g { ?r a fa:ExecutionRecord ; fa:outcome \"ok\" ; fa:loggedSkill ?s ; fa:actingArm ?a ; fa:startTime ?t0 ; fa:endTime ?t1 } }";
+    let n = match kb.query(q).unwrap() {
+        oxigraph::sparql::QueryResults::Solutions(mut s) => {
+            s.next().unwrap().unwrap().get("n").unwrap().to_string()
+        }
+        _ => unreachable!(),
+    };
+    assert!(n.starts_with("\"6\""), "{n}");
+}
+
+#[test]
+fn a_failed_precondition_stops_with_the_skill_the_fact_and_the_state() {
+    let (kb, g) = switch();
+    // Inserting the baton without grasping it first.
+    let seq = sequence(vec![skill(
+        1,
+        SkillKind::Insert,
+        0,
+        Some("Baton:1"),
+        Some("Case:1"),
+    )]);
+    flexasm::interpret::write(&kb, &g, &seq).unwrap();
+    let report = dispatch(&kb, &g, &seq, &mut SymbolicBackend::new()).unwrap();
+    let stop = report.stop.expect("must stop");
+    assert_eq!(stop.index, 1);
+    assert!(stop.skill.contains("Insert left Baton:1"), "{}", stop.skill);
+    assert!(
+        stop.reason.contains("queries/skills/insert.pre.rq"),
+        "{}",
+        stop.reason
+    );
+    assert!(
+        stop.state.iter().any(|f| f == "Case:1 is placed"),
+        "{:?}",
+        stop.state
+    );
+    assert!(report.records.is_empty(), "nothing executed");
+    // Grasping the grounded part is refused as well.
+    let seq = sequence(vec![skill(1, SkillKind::Grasp, 1, Some("Case:1"), None)]);
+    flexasm::interpret::write(&kb, &g, &seq).unwrap();
+    let stop = dispatch(&kb, &g, &seq, &mut SymbolicBackend::new())
+        .unwrap()
+        .stop
+        .unwrap();
+    assert!(stop.reason.contains("grasp.pre.rq"), "{}", stop.reason);
+}
+
+/// A backend whose right arm drops whatever it grasps.
+struct Butterfingers(SymbolicBackend);
+
+impl ExecutionBackend for Butterfingers {
+    fn name(&self) -> &str {
+        "butterfingers"
+    }
+    fn reset(&mut self, scene: &Scene) -> Result<(), Failure> {
+        self.0.reset(scene)
+    }
+    fn execute(&mut self, c: &Command) -> Result<Observation, Failure> {
+        let mut o = self.0.execute(c)?;
+        if c.kind == SkillKind::Grasp && c.arm == "right" {
+            o.holding.insert("right".into(), None);
+        }
+        Ok(o)
+    }
+}
+
+#[test]
+fn an_effect_the_backend_does_not_confirm_stops_the_run() {
+    let (kb, g) = switch();
+    let seq = good();
+    flexasm::interpret::write(&kb, &g, &seq).unwrap();
+    let report = dispatch(&kb, &g, &seq, &mut Butterfingers(SymbolicBackend::new())).unwrap();
+    let stop = report.stop.expect("the mismatch must stop the run");
+    assert_eq!(stop.index, 3, "the right arm's grasp");
+    assert!(
+        stop.reason
+            .contains("arm right holding nothing, predicted Pin:1"),
+        "{}",
+        stop.reason
+    );
+}
+
+#[test]
+fn the_experts_checks_catch_a_broken_skill_list() {
+    let grounded = vec!["Case:1".to_string()];
+    assert!(checks::check(&good(), &grounded, &[]).is_empty());
+    let mut broken = good().skills;
+    broken.remove(4); // the right arm never lets go of the pin …
+    broken.insert(4, skill(5, SkillKind::Grasp, 1, Some("Case:1"), None)); // … and grasps the case
+    let v = checks::check(&sequence(broken), &grounded, &[]);
+    let names: Vec<&str> = v.iter().map(|v| v.check).collect();
+    assert!(
+        names.contains(&checks::ARM_NOT_EMPTY) && names.contains(&checks::GROUNDED_MOVED),
+        "{v:?}"
+    );
+    let dropped = sequence(vec![
+        skill(1, SkillKind::Grasp, 0, Some("Baton:1"), None),
+        skill(2, SkillKind::Release, 0, Some("Baton:1"), None),
+        skill(3, SkillKind::Insert, 0, Some("Baton:1"), Some("Case:1")),
+    ]);
+    let names: Vec<&str> = checks::check(&dropped, &grounded, &[])
+        .iter()
+        .map(|v| v.check)
+        .collect();
+    assert_eq!(names, vec![checks::RELEASED_TOO_EARLY, checks::NOT_GRASPED]);
+}
