@@ -264,3 +264,20 @@ fn graph_writes_dot_and_svg_per_snapshot() {
     );
     assert!(dot3.contains("mm\"]"), "offsets on edges");
 }
+
+#[test]
+fn interpret_prints_the_skill_table_and_refuses_what_one_arm_cannot_do() {
+    let o = flexasm(&["interpret", SWITCH, "-f", "csv"]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert_eq!(
+        out,
+        std::fs::read_to_string("fixtures/thesis/expected/switch.skills.csv").unwrap()
+    );
+    let o = flexasm(&["interpret", BDU]);
+    let (out, _) = text(&o);
+    assert_eq!(out.lines().count(), 2 + 89);
+    let o = flexasm(&["interpret", "fixtures/thesis/perfume.json", "--arms", "1"]);
+    let (_, err) = text(&o);
+    assert!(!o.status.success() && err.contains("action 1 (Straw:1 → Spring:1)"), "{err}");
+}

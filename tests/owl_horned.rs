@@ -570,6 +570,12 @@ fn check_standalone_export(path: &Path, schema: &Parsed) -> String {
     // Export with the plan, as `flexasm run` does: Plan and Action individuals must parse too.
     let plan = flexasm::plan::plan_assembly(&kb, &graph).expect("the fixture plans");
     assert!(!plan.actions.is_empty(), "{}: empty plan", path.display());
+    // … and with the skill sequence and the execution log, as `flexasm run` exports it.
+    let cell = flexasm::interpret::Cell::with_arms(2);
+    let seq = flexasm::interpret::interpret(&kb, &graph, &cell).expect("the plan interprets");
+    let report = flexasm::dispatch::dispatch(&kb, &graph, &seq, &mut flexasm::backend::SymbolicBackend::new())
+        .expect("the skills dispatch");
+    assert!(report.stop.is_none(), "{}: dispatch stopped", path.display());
     let bytes = flexasm::export::export(&kb, &graph, flexasm::export::ExportFormat::RdfXml, true)
         .expect("standalone RDF/XML export");
     let what = format!("standalone export of {}", path.display());
@@ -621,6 +627,12 @@ fn check_standalone_export(path: &Path, schema: &Parsed) -> String {
         actions.len(),
         plan.actions.len(),
         "{what}: individuals asserted fa:Action"
+    );
+    let records = individuals_of(&p.ontology, &one(format!("{FA}ExecutionRecord")));
+    assert_eq!(
+        records.len(),
+        report.records.len(),
+        "{what}: individuals asserted fa:ExecutionRecord"
     );
     let snapshots = individuals_of(&p.ontology, &one(format!("{FA}Snapshot")));
     assert_eq!(
