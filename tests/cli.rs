@@ -279,5 +279,8 @@ fn interpret_prints_the_skill_table_and_refuses_what_one_arm_cannot_do() {
     assert_eq!(out.lines().count(), 2 + 89);
     let o = flexasm(&["interpret", "fixtures/thesis/perfume.json", "--arms", "1"]);
     let (_, err) = text(&o);
-    assert!(!o.status.success() && err.contains("action 1 (Straw:1 → Spring:1)"), "{err}");
+    assert!(
+        !o.status.success() && err.contains("action 1 (Straw:1 → Spring:1)"),
+        "{err}"
+    );
 }

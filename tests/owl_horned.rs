@@ -573,9 +573,18 @@ fn check_standalone_export(path: &Path, schema: &Parsed) -> String {
     // … and with the skill sequence and the execution log, as `flexasm run` exports it.
     let cell = flexasm::interpret::Cell::with_arms(2);
     let seq = flexasm::interpret::interpret(&kb, &graph, &cell).expect("the plan interprets");
-    let report = flexasm::dispatch::dispatch(&kb, &graph, &seq, &mut flexasm::backend::SymbolicBackend::new())
-        .expect("the skills dispatch");
-    assert!(report.stop.is_none(), "{}: dispatch stopped", path.display());
+    let report = flexasm::dispatch::dispatch(
+        &kb,
+        &graph,
+        &seq,
+        &mut flexasm::backend::SymbolicBackend::new(),
+    )
+    .expect("the skills dispatch");
+    assert!(
+        report.stop.is_none(),
+        "{}: dispatch stopped",
+        path.display()
+    );
     let bytes = flexasm::export::export(&kb, &graph, flexasm::export::ExportFormat::RdfXml, true)
         .expect("standalone RDF/XML export");
     let what = format!("standalone export of {}", path.display());

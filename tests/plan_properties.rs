@@ -1379,12 +1379,11 @@ fn adding_a_part_beside_another_undoes_nothing() {
 /// the process with a stack overflow, which no `catch_unwind` can stop: the check runs in a
 /// child process. In a debug build 2 000 levels pass and 4 000 overflow.
 #[test]
-#[ignore = "known limitation: the walk recurses once per level and overflows on deep chains"]
 fn a_tall_stack_does_not_overflow_the_stack() {
     let depth: usize = std::env::var("FLEXASM_PLAN_DEPTH")
         .ok()
         .and_then(|d| d.parse().ok())
-        .unwrap_or(10_000);
+        .unwrap_or(5_000); // beyond the ~4 000 levels that overflowed a 2 MiB test-thread stack
     if std::env::var("FLEXASM_PLAN_DEPTH_CHILD").is_ok() {
         let spec = Spec {
             features: vec![Feature::Stack {
@@ -1400,7 +1399,6 @@ fn a_tall_stack_does_not_overflow_the_stack() {
         .args([
             "--exact",
             "a_tall_stack_does_not_overflow_the_stack",
-            "--ignored",
             "--test-threads=1",
         ])
         .env("FLEXASM_PLAN_DEPTH_CHILD", "1")
@@ -1412,5 +1410,9 @@ fn a_tall_stack_does_not_overflow_the_stack() {
         "planning a {depth}-block column failed ({}):\n{}",
         out.status,
         String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        String::from_utf8_lossy(&out.stdout).contains("1 passed"),
+        "the child run did not run the test"
     );
 }

@@ -18,7 +18,6 @@ use crate::vocab as fa;
 
 const PARTS: &str = include_str!("../../queries/dispatch/parts.rq");
 const DELIVERED: &str = include_str!("../../queries/dispatch/delivered.rq");
-const STATE: &str = include_str!("../../queries/dispatch/state.rq");
 const SECURED: &str = include_str!("../../queries/rules/secured.rq");
 const PLACED: &str = include_str!("../../queries/rules/placed.rq");
 
@@ -145,7 +144,8 @@ impl World {
             ));
         }
         kb.write_graph(&world.graph, &quads, true)?;
-        world.derive(kb)?;
+        let all: Vec<NamedNode> = world.parts.values().cloned().collect();
+        world.derive(kb, &all)?;
         Ok(world)
     }
 
@@ -208,27 +208,62 @@ impl World {
             .on_store(kb.store())
             .execute()
             .map_err(|e| Error::Sparql(format!("queries/skills/{name}.effect.ru: {e}")))?;
-        self.derive(kb)
+        let moved: Vec<NamedNode> = skill
+            .moved()
+            .and_then(|p| self.parts.get(p))
+            .cloned()
+            .into_iter()
+            .collect();
+        self.derive(kb, &moved)
     }
 
-    /// Re-runs the rules `queries/rules/placed.rq` (added to the world state) and
-    /// `queries/rules/secured.rq` (recomputed) over the world graph.
-    fn derive(&self, kb: &KnowledgeBase) -> Result<()> {
-        let placed = self.run_rule(kb, PLACED, "placed")?;
+    /// Re-runs the rules for the parts a skill changed: `queries/rules/placed.rq` from them
+    /// outwards until nothing new is placed, and `queries/rules/secured.rq` for them.
+    fn derive(&self, kb: &KnowledgeBase, changed: &[NamedNode]) -> Result<()> {
         let g = GraphName::NamedNode(self.graph.clone());
-        let mut tx = kb.store().start_transaction()?;
-        for t in placed {
-            tx.insert(&t.in_graph(g.clone()));
+        let list = |nodes: &[NamedNode]| {
+            nodes
+                .iter()
+                .map(|n| n.to_string())
+                .collect::<Vec<_>>()
+                .join(" ")
+        };
+        let mut frontier: Vec<NamedNode> = changed.to_vec();
+        let mut touched: Vec<NamedNode> = changed.to_vec();
+        while !frontier.is_empty() {
+            let q = PLACED.replace("$FROM", &list(&frontier));
+            let placed = self.run_rule(kb, &q, "placed")?;
+            frontier = placed
+                .iter()
+                .filter_map(|t| match &t.subject {
+                    oxigraph::model::NamedOrBlankNode::NamedNode(n) => Some(n.clone()),
+                    _ => None,
+                })
+                .collect();
+            touched.extend(frontier.iter().cloned());
+            let mut tx = kb.store().start_transaction()?;
+            for t in placed {
+                tx.insert(&t.in_graph(g.clone()));
+            }
+            tx.commit()?;
         }
-        tx.commit()?;
-        let derived = self.run_rule(kb, SECURED, "secured")?;
-        let g = GraphName::NamedNode(self.graph.clone());
+        if touched.is_empty() {
+            return Ok(());
+        }
+        let derived = self.run_rule(kb, &SECURED.replace("$PARTS", &list(&touched)), "secured")?;
         let mut tx = kb.store().start_transaction()?;
-        let old: Vec<Quad> = tx
-            .quads_for_pattern(None, Some(fa::IS_SECURED), None, Some(g.as_ref()))
-            .collect::<std::result::Result<_, _>>()?;
-        for q in &old {
-            tx.remove(q);
+        for part in &touched {
+            let old: Vec<Quad> = tx
+                .quads_for_pattern(
+                    Some(part.as_ref().into()),
+                    Some(fa::IS_SECURED),
+                    None,
+                    Some(g.as_ref()),
+                )
+                .collect::<std::result::Result<_, _>>()?;
+            for q in &old {
+                tx.remove(q);
+            }
         }
         for t in derived {
             tx.insert(&t.in_graph(g.clone()));
@@ -254,19 +289,47 @@ impl World {
         }
     }
 
+    /// The world graph's facts as (fact, a, b) by name, sorted. The graph is small and read
+    /// after every skill, so it is read directly rather than through a query.
     fn state_rows(&self, kb: &KnowledgeBase) -> Result<Vec<(String, String, String)>> {
-        let q = STATE.replace("$WORLD", &self.graph.to_string());
-        solutions(kb.query_graph(&q, &self.assembly)?)?
+        let g = GraphName::NamedNode(self.graph.clone());
+        let names: HashMap<&str, &str> = self
+            .parts
             .iter()
-            .map(|r| {
-                let b = if r.get("b").is_some() {
-                    text(r, "b")?.to_string()
-                } else {
-                    String::new()
-                };
-                Ok((text(r, "fact")?.to_string(), text(r, "a")?.to_string(), b))
-            })
-            .collect()
+            .map(|(n, i)| (i.as_str(), n.as_str()))
+            .chain(self.arms.iter().map(|(n, i)| (i.as_str(), n.as_str())))
+            .collect();
+        let name = |t: &Term| match t {
+            Term::NamedNode(n) => names.get(n.as_str()).map(|s| s.to_string()),
+            _ => None,
+        };
+        let mut rows = Vec::new();
+        for q in kb
+            .store()
+            .quads_for_pattern(None, None, None, Some(g.as_ref()))
+        {
+            let q = q?;
+            let (Some(a), predicate) = (name(&q.subject.clone().into()), q.predicate.as_ref())
+            else {
+                continue;
+            };
+            let fact = if predicate == fa::HOLDS {
+                "holds"
+            } else if predicate == fa::ATTACHED_TO {
+                "attached"
+            } else if predicate == fa::IS_PLACED {
+                "placed"
+            } else if predicate == fa::IS_SECURED {
+                "secured"
+            } else if predicate == fa::IS_LOOSENED {
+                "loosened"
+            } else {
+                continue;
+            };
+            rows.push((fact.to_string(), a, name(&q.object).unwrap_or_default()));
+        }
+        rows.sort();
+        Ok(rows)
     }
 
     /// The state the skill files predict, in the backend's terms.

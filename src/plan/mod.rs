@@ -82,7 +82,8 @@ pub fn derive(kb: &KnowledgeBase, graph: &NamedNode) -> Result<Plan> {
     let mut changed = Vec::new();
     let mut previous: Vec<usize> = Vec::new();
     for si in 0..asm.snapshots.len() {
-        let execution = order::execution_order(&asm.snapshots[si], asm.parts.len());
+        let execution =
+            on_deep_stack(|| order::execution_order(&asm.snapshots[si], asm.parts.len()));
         if si == 0 {
             steps.extend(execution.iter().map(|&c| changes::Step {
                 snapshot: 0,
@@ -131,6 +132,22 @@ pub fn derive(kb: &KnowledgeBase, graph: &NamedNode) -> Result<Plan> {
         strategy: asm.strategy,
         actions,
         changed,
+    })
+}
+
+/// Runs `f` on a thread with a large stack: the graph walk of Alg. 5.3 recurses once per level
+/// of the assembly, and a column of 100 000 parts would overflow a default thread stack. The
+/// memory is only reserved; pages are used as deep as the walk goes.
+fn on_deep_stack<T: Send>(f: impl FnOnce() -> T + Send) -> T {
+    const STACK: usize = 1 << 30;
+    std::thread::scope(|scope| {
+        std::thread::Builder::new()
+            .name("plan-walk".into())
+            .stack_size(STACK)
+            .spawn_scoped(scope, f)
+            .expect("a thread for the plan walk")
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
     })
 }
 

@@ -5,7 +5,7 @@
 //! thesis's tables is used; each is named at its place and listed in
 //! `docs/thesis-reproduction.md`.
 
-use std::collections::HashSet;
+use std::collections::{BTreeSet, HashMap, HashSet};
 
 use super::load::{PartId, Snapshot};
 
@@ -25,6 +25,8 @@ struct Walk<'a> {
     of_part: Vec<Vec<usize>>,
     /// Per part, the connections it is the child of.
     as_child: Vec<Vec<usize>>,
+    /// Per part, the parts it touches.
+    neighbours: Vec<Vec<PartId>>,
     /// Connections whose parent has been a root of the walk (for ShouldWait).
     visited: HashSet<usize>,
     /// Traversed parts (T).
@@ -44,10 +46,16 @@ pub fn execution_order(s: &Snapshot, parts: usize) -> Vec<usize> {
         of_part[c.child].push(i);
         as_child[c.child].push(i);
     }
+    let mut neighbours = vec![Vec::new(); parts];
+    for &(a, b) in &s.contacts {
+        neighbours[a].push(b);
+        neighbours[b].push(a);
+    }
     let mut w = Walk {
         s,
         of_part,
         as_child,
+        neighbours,
         visited: HashSet::new(),
         traversed: HashSet::new(),
         emitted: HashSet::new(),
@@ -103,23 +111,55 @@ impl Walk<'_> {
     /// Alg. 5.4 Group: connections of `p` whose *other* parts touch, transitively, in pool
     /// order. (Counting `p` itself, which touches all its neighbours, would make one group.)
     fn group(&self, r: &[usize], p: PartId) -> Vec<Vec<usize>> {
-        let mut pool: Vec<usize> = r.to_vec();
+        // Same result as sweeping the pool again and again until nothing joins, without the
+        // sweeps: a position joins at the first sweep that reaches it after it got a neighbour
+        // in the group, i.e. the next flagged position after the cursor, else the first one.
+        let mut at: HashMap<PartId, Vec<usize>> = HashMap::new();
+        for (i, &c) in r.iter().enumerate() {
+            at.entry(self.other(c, p)).or_default().push(i);
+        }
+        let mut assigned = vec![false; r.len()];
+        let mut flagged = vec![false; r.len()];
         let mut groups = Vec::new();
-        while !pool.is_empty() {
-            let mut g = vec![pool.remove(0)];
-            let mut changed = true;
-            while changed {
-                changed = false;
-                let mut k = 0;
-                while k < pool.len() {
-                    let e = self.other(pool[k], p);
-                    if g.iter().any(|&x| self.s.touch(e, self.other(x, p))) {
-                        g.push(pool.remove(k));
-                        changed = true;
-                    } else {
-                        k += 1;
+        let mut start = 0;
+        loop {
+            while start < r.len() && assigned[start] {
+                start += 1;
+            }
+            if start == r.len() {
+                break;
+            }
+            let mut g = Vec::new();
+            let mut pending = BTreeSet::new();
+            let mut next = Some(start);
+            while let Some(i) = next {
+                pending.remove(&i);
+                assigned[i] = true;
+                g.push(r[i]);
+                // Whichever is shorter: the far part's neighbours, or the pool.
+                let e = self.other(r[i], p);
+                if self.neighbours[e].len() <= r.len() {
+                    for n in &self.neighbours[e] {
+                        for &j in at.get(n).into_iter().flatten() {
+                            if !assigned[j] && !flagged[j] {
+                                flagged[j] = true;
+                                pending.insert(j);
+                            }
+                        }
+                    }
+                } else {
+                    for j in 0..r.len() {
+                        if !assigned[j] && !flagged[j] && self.s.touch(e, self.other(r[j], p)) {
+                            flagged[j] = true;
+                            pending.insert(j);
+                        }
                     }
                 }
+                next = pending
+                    .range(i + 1..)
+                    .next()
+                    .or_else(|| pending.iter().next())
+                    .copied();
             }
             groups.push(g);
         }
@@ -146,22 +186,23 @@ impl Walk<'_> {
     /// Alg. 5.6 GetParentsAndChildren.
     fn parents_and_children(&self, p: PartId, sorted: &[usize]) -> (Vec<PartId>, Vec<PartId>) {
         let (mut parents, mut children): (Vec<PartId>, Vec<PartId>) = (Vec::new(), Vec::new());
+        let (mut is_parent, mut is_child) = (HashSet::new(), HashSet::new());
         for &c in sorted {
             if self.should_wait(c) {
                 continue;
             }
             let o = self.other(c, p);
             if o == self.s.conns[c].child {
-                if !children.contains(&o) {
+                if is_child.insert(o) {
                     children.push(o);
                 }
                 for &d in &self.as_child[o] {
                     let q = self.s.conns[d].parent;
-                    if q != p && !parents.contains(&q) {
+                    if q != p && is_parent.insert(q) {
                         parents.push(q);
                     }
                 }
-            } else if !parents.contains(&o) {
+            } else if is_parent.insert(o) {
                 parents.push(o);
             }
         }
