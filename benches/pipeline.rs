@@ -95,7 +95,7 @@ fn main() {
     println!("|---:|---:|---:|---:|---:|---:|");
     let dir = std::env::temp_dir().join(format!("flexasm-pipeline-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    for n in [100usize, 1_000]
+    for n in [100usize, 1_000, 10_000]
         .into_iter()
         .filter(|n| only.is_empty() || only.contains(n))
     {

@@ -3,4 +3,6 @@
 PREFIX fa: <https://flexasm.org/ontology/assembly_base#>
 DELETE { GRAPH ?world { ?arm fa:holds ?target } }
 INSERT { GRAPH ?world { ?target fa:isPlaced true ; fa:attachedTo ?other } }
-WHERE { VALUES (?world ?asm ?arm ?target ?other) { $BINDINGS } }
+WHERE {
+  VALUES (?world ?asm ?arm ?target ?other) { $BINDINGS }
+}

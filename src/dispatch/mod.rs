@@ -163,7 +163,11 @@ pub fn dispatch(
         };
         clock = record.end;
         records.push(record);
-        if let Some(mismatch) = compare(&world.predicted(kb)?, &observed) {
+        let about: Vec<&str> = [skill.moved(), skill.onto()]
+            .into_iter()
+            .flatten()
+            .collect();
+        if let Some(mismatch) = compare(&world.predicted(kb, &about)?, &observed) {
             stop = Some(stopped(format!(
                 "the {} backend reports {mismatch}",
                 backend.name()
@@ -179,14 +183,17 @@ pub fn dispatch(
     })
 }
 
-/// The predicted state, as the backend would report it.
+/// The predicted state of the arms and of the parts a skill touched, as the backend would
+/// report it. Limiting the comparison to those parts keeps it constant per skill.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Predicted {
     /// What each arm holds.
     pub holding: BTreeMap<String, Option<String>>,
-    /// Placed parts.
+    /// The parts compared.
+    pub about: BTreeSet<String>,
+    /// Those of them placed.
     pub placed: BTreeSet<String>,
-    /// Attached pairs.
+    /// Attached pairs whose first part is one of them.
     pub attached: BTreeSet<(String, String)>,
 }
 
@@ -202,7 +209,19 @@ fn compare(p: &Predicted, o: &Observation) -> Option<String> {
             ));
         }
     }
-    if let Some(x) = p.placed.symmetric_difference(&o.placed).next() {
+    let seen_placed: BTreeSet<String> = o
+        .placed
+        .iter()
+        .filter(|x| p.about.contains(*x))
+        .cloned()
+        .collect();
+    let seen_attached: BTreeSet<(String, String)> = o
+        .attached
+        .iter()
+        .filter(|(a, _)| p.about.contains(a))
+        .cloned()
+        .collect();
+    if let Some(x) = p.placed.symmetric_difference(&seen_placed).next() {
         let (said, thought) = if o.placed.contains(x) {
             ("placed", "not")
         } else {
@@ -210,7 +229,7 @@ fn compare(p: &Predicted, o: &Observation) -> Option<String> {
         };
         return Some(format!("{x} {said}, predicted {thought}"));
     }
-    if let Some((a, b)) = p.attached.symmetric_difference(&o.attached).next() {
+    if let Some((a, b)) = p.attached.symmetric_difference(&seen_attached).next() {
         return Some(format!("a difference in whether {a} is attached to {b}"));
     }
     None

@@ -149,36 +149,36 @@ impl World {
         Ok(world)
     }
 
-    fn bindings(&self, skill: &Skill) -> Result<String> {
-        let part = |n: Option<&str>| -> Result<String> {
-            match n {
-                None => Ok("UNDEF".into()),
-                Some(n) => self.parts.get(n).map(|p| p.to_string()).ok_or_else(|| {
+    /// The skill's terms by variable name: world, asm, arm, target (the moved part), other.
+    fn terms(&self, skill: &Skill) -> Result<Vec<(&'static str, Option<String>)>> {
+        let part = |n: Option<&str>| -> Result<Option<String>> {
+            n.map(|n| {
+                self.parts.get(n).map(|p| p.to_string()).ok_or_else(|| {
                     Error::Store(format!("skill {} names unknown part `{n}`", skill.index))
-                }),
-            }
+                })
+            })
+            .transpose()
         };
         let arm_name = skill.arm_name.clone().unwrap_or_default();
         let arm = self.arms.get(&arm_name).ok_or_else(|| {
             Error::Store(format!(
-                "skill {} names unknown arm `{}`",
-                skill.index, arm_name
+                "skill {} names unknown arm `{arm_name}`",
+                skill.index
             ))
         })?;
-        Ok(format!(
-            "({} {} {} {} {})",
-            self.graph,
-            self.assembly,
-            arm,
-            part(skill.moved())?,
-            part(skill.onto())?
-        ))
+        Ok(vec![
+            ("world", Some(self.graph.to_string())),
+            ("asm", Some(self.assembly.to_string())),
+            ("arm", Some(arm.to_string())),
+            ("target", part(skill.moved())?),
+            ("other", part(skill.onto())?),
+        ])
     }
 
     /// `None` if the skill may run now; else the precondition that fails.
     pub fn precondition(&self, kb: &KnowledgeBase, skill: &Skill) -> Result<Option<String>> {
         let (name, pre, _) = skill_files(skill.kind);
-        let q = pre.replace("$BINDINGS", &self.bindings(skill)?);
+        let q = bind(pre, &self.terms(skill)?);
         match kb.query(&q)? {
             QueryResults::Boolean(true) => Ok(None),
             QueryResults::Boolean(false) => {
@@ -201,7 +201,7 @@ impl World {
     /// Applies the skill's effect and re-derives the rule facts.
     pub fn apply_effect(&self, kb: &KnowledgeBase, skill: &Skill) -> Result<()> {
         let (name, _, effect) = skill_files(skill.kind);
-        let u = effect.replace("$BINDINGS", &self.bindings(skill)?);
+        let u = bind(effect, &self.terms(skill)?);
         SparqlEvaluator::new()
             .parse_update(&u)
             .map_err(|e| Error::Sparql(format!("queries/skills/{name}.effect.ru: {e}")))?
@@ -278,7 +278,7 @@ impl World {
         rule: &str,
         name: &str,
     ) -> Result<Vec<oxigraph::model::Triple>> {
-        let q = rule.replace("$WORLD", &self.graph.to_string());
+        let q = bind(rule, &[("world", Some(self.graph.to_string()))]);
         match kb.query_graph(&q, &self.assembly)? {
             QueryResults::Graph(t) => t
                 .collect::<std::result::Result<_, _>>()
@@ -289,56 +289,76 @@ impl World {
         }
     }
 
-    /// The world graph's facts as (fact, a, b) by name, sorted. The graph is small and read
-    /// after every skill, so it is read directly rather than through a query.
-    fn state_rows(&self, kb: &KnowledgeBase) -> Result<Vec<(String, String, String)>> {
-        let g = GraphName::NamedNode(self.graph.clone());
-        let names: HashMap<&str, &str> = self
-            .parts
+    fn name_of(&self) -> HashMap<&str, &str> {
+        self.parts
             .iter()
             .map(|(n, i)| (i.as_str(), n.as_str()))
             .chain(self.arms.iter().map(|(n, i)| (i.as_str(), n.as_str())))
-            .collect();
+            .collect()
+    }
+
+    /// The world graph's facts as (fact, a, b) by name, sorted; `about` limits them to facts
+    /// whose subject is one of those IRIs (the parts a skill touched).
+    fn state_rows(
+        &self,
+        kb: &KnowledgeBase,
+        about: Option<&[NamedNode]>,
+    ) -> Result<Vec<(String, String, String)>> {
+        let g = GraphName::NamedNode(self.graph.clone());
+        let names = self.name_of();
         let name = |t: &Term| match t {
             Term::NamedNode(n) => names.get(n.as_str()).map(|s| s.to_string()),
             _ => None,
         };
+        let facts = [
+            (fa::HOLDS, "holds"),
+            (fa::ATTACHED_TO, "attached"),
+            (fa::IS_PLACED, "placed"),
+            (fa::IS_SECURED, "secured"),
+            (fa::IS_LOOSENED, "loosened"),
+        ];
+        let subjects: Vec<Option<&NamedNode>> = match about {
+            Some(list) => list.iter().map(Some).collect(),
+            None => vec![None],
+        };
         let mut rows = Vec::new();
-        for q in kb
-            .store()
-            .quads_for_pattern(None, None, None, Some(g.as_ref()))
-        {
-            let q = q?;
-            let (Some(a), predicate) = (name(&q.subject.clone().into()), q.predicate.as_ref())
-            else {
-                continue;
-            };
-            let fact = if predicate == fa::HOLDS {
-                "holds"
-            } else if predicate == fa::ATTACHED_TO {
-                "attached"
-            } else if predicate == fa::IS_PLACED {
-                "placed"
-            } else if predicate == fa::IS_SECURED {
-                "secured"
-            } else if predicate == fa::IS_LOOSENED {
-                "loosened"
-            } else {
-                continue;
-            };
-            rows.push((fact.to_string(), a, name(&q.object).unwrap_or_default()));
+        for (predicate, fact) in facts {
+            // Arms' holdings are always read: there are few, and every skill may change them.
+            let all = predicate == fa::HOLDS;
+            for subject in if all { vec![None] } else { subjects.clone() } {
+                let quads = kb.store().quads_for_pattern(
+                    subject.map(|s| s.as_ref().into()),
+                    Some(predicate),
+                    None,
+                    Some(g.as_ref()),
+                );
+                for q in quads {
+                    let q = q?;
+                    let Some(a) = name(&q.subject.clone().into()) else {
+                        continue;
+                    };
+                    rows.push((fact.to_string(), a, name(&q.object).unwrap_or_default()));
+                }
+            }
         }
         rows.sort();
+        rows.dedup();
         Ok(rows)
     }
 
-    /// The state the skill files predict, in the backend's terms.
-    pub fn predicted(&self, kb: &KnowledgeBase) -> Result<Predicted> {
+    /// What the skill files predict about the arms and the parts `about` (names), in the
+    /// backend's terms.
+    pub fn predicted(&self, kb: &KnowledgeBase, about: &[&str]) -> Result<Predicted> {
+        let iris: Vec<NamedNode> = about
+            .iter()
+            .filter_map(|p| self.parts.get(*p).cloned())
+            .collect();
         let mut p = Predicted {
             holding: self.scene.arms.iter().map(|a| (a.clone(), None)).collect(),
+            about: about.iter().map(|s| s.to_string()).collect(),
             ..Default::default()
         };
-        for (fact, a, b) in self.state_rows(kb)? {
+        for (fact, a, b) in self.state_rows(kb, Some(&iris))? {
             match fact.as_str() {
                 "holds" => {
                     p.holding.insert(a, Some(b));
@@ -358,7 +378,7 @@ impl World {
     /// The world state as sentences, for failure reports.
     pub fn facts(&self, kb: &KnowledgeBase) -> Result<Vec<String>> {
         Ok(self
-            .state_rows(kb)?
+            .state_rows(kb, None)?
             .into_iter()
             .map(|(f, a, b)| match f.as_str() {
                 "holds" => format!("{a} holds {b}"),
@@ -436,4 +456,41 @@ impl World {
         tx.commit()?;
         Ok(())
     }
+}
+
+/// Pre-binds a skill or rule file: drops its `VALUES … { $BINDINGS }` / `{ $WORLD }` line and
+/// writes the given terms in place of their variables, so that the store evaluates the patterns
+/// with constants (an index lookup) instead of joining a VALUES table late. A variable without a
+/// term (`None`) stays free, like UNDEF. The files remain runnable SPARQL with their VALUES line.
+fn bind(template: &str, terms: &[(&str, Option<String>)]) -> String {
+    let mut out = String::with_capacity(template.len());
+    for line in template.lines() {
+        let trimmed = line.trim_start();
+        if trimmed.starts_with("VALUES") && (line.contains("$BINDINGS") || line.contains("$WORLD"))
+        {
+            continue;
+        }
+        out.push_str(line);
+        out.push('\n');
+    }
+    let mut result = String::with_capacity(out.len());
+    let mut rest = out.as_str();
+    while let Some(i) = rest.find('?') {
+        result.push_str(&rest[..i]);
+        let after = &rest[i + 1..];
+        let len = after
+            .find(|c: char| !(c.is_alphanumeric() || c == '_'))
+            .unwrap_or(after.len());
+        let name = &after[..len];
+        match terms.iter().find(|(v, _)| *v == name) {
+            Some((_, Some(term))) => result.push_str(term),
+            _ => {
+                result.push('?');
+                result.push_str(name);
+            }
+        }
+        rest = &after[len..];
+    }
+    result.push_str(rest);
+    result
 }
