@@ -30,7 +30,18 @@ const BDU: &str = "fixtures/thesis/bdu.json";
 
 #[test]
 fn every_command_has_help() {
-    for cmd in ["import", "export", "query", "validate", "run", "ontology"] {
+    for cmd in [
+        "import",
+        "export",
+        "query",
+        "validate",
+        "lint",
+        "plan",
+        "interpret",
+        "graph",
+        "run",
+        "ontology",
+    ] {
         let o = flexasm(&[cmd, "--help"]);
         let (out, _) = text(&o);
         assert!(o.status.success(), "{cmd} --help failed");

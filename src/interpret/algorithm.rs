@@ -34,6 +34,10 @@ struct State<'a> {
     multi: Vec<String>,
     /// x of the previous action (xₗ).
     previous_x: Option<String>,
+    /// The last plan row (0-based) each part appears in, for reading 5.
+    last_use: std::collections::HashMap<String, usize>,
+    /// Children of each parent in the plan rows before the current one, for reading 7.
+    children_so_far: std::collections::HashMap<String, HashSet<String>>,
     skills: Vec<Skill>,
 }
 
@@ -54,10 +58,17 @@ impl<'a> State<'a> {
                 _ => a.index.to_string(),
             })
             .collect();
+        let mut last_use = std::collections::HashMap::new();
+        for (i, a) in view.actions.iter().enumerate() {
+            last_use.insert(a.parent.clone(), i);
+            last_use.insert(a.child.clone(), i);
+        }
         State {
             view,
             cell,
             labels,
+            last_use,
+            children_so_far: Default::default(),
             holding: vec![None; cell.arms.len()],
             grounded: Vec::new(),
             sub: Vec::new(),
@@ -182,9 +193,7 @@ impl<'a> State<'a> {
                 }
             }
         } else if self.is_grounded_part(&a.parent) {
-            let used_later = self.view.actions[i..]
-                .iter()
-                .any(|b| b.parent == x || b.child == x);
+            let used_later = self.last_use.get(&x).is_some_and(|&last| last >= i);
             if !used_later {
                 if let Some(arm) = self.holder(&x) {
                     self.release(arm, l);
@@ -278,18 +287,18 @@ impl<'a> State<'a> {
     /// Alg. 5.21 CheckReleaseCurrent (readings 6 and 7).
     fn release_current(
         &mut self,
-        i: usize,
         a: &PlanAction,
         l: Option<&PlanAction>,
         support: Option<usize>,
         skill: Option<SkillKind>,
     ) {
         if skill == Some(SkillKind::Screw) {
-            let siblings: HashSet<&str> = self.view.actions[..i]
-                .iter()
-                .filter(|b| b.parent == a.parent)
-                .map(|b| b.child.as_str())
-                .collect();
+            let empty = HashSet::new();
+            let siblings = self
+                .children_so_far
+                .get(&a.parent)
+                .unwrap_or(&empty)
+                .clone();
             for arm in 0..self.holding.len() {
                 let fixed = self.holding[arm]
                     .as_deref()
@@ -333,7 +342,7 @@ impl<'a> State<'a> {
             } else if !self.multi.contains(&a.parent) && !self.multi.contains(&a.child) {
                 skill = self.execute_skill(a, l, &x, &y, acting, support)?;
             }
-            self.release_current(i, a, l, support, skill);
+            self.release_current(a, l, support, skill);
         }
         self.previous_x = Some(x);
         Ok(())
@@ -358,6 +367,10 @@ fn dual_arm(view: &PlanView, cell: &Cell) -> Result<Vec<Skill>> {
         } else {
             st.execute_action(i, true)?; // pre-satisfied: nothing to do
         }
+        st.children_so_far
+            .entry(a.parent.clone())
+            .or_default()
+            .insert(a.child.clone());
     }
     if let Some(last) = view.actions.last() {
         for arm in 0..st.holding.len() {
