@@ -281,22 +281,35 @@ pub fn write(kb: &KnowledgeBase, graph: &NamedNode, seq: &SkillSequence) -> Resu
         }
     }
     let mut tx = kb.store().start_transaction()?;
-    // Remove the previous sequence, cell and their skills (everything below …/skills and …/cell).
-    let prefixes = [
-        format!("{}/", sequence.as_str()),
-        format!("{}/", robot.as_str()),
-    ];
-    let old: Vec<Quad> = tx
-        .quads_for_pattern(None, None, None, Some(g.as_ref()))
-        .filter_map(|q| q.ok())
-        .filter(|q| {
-            let s = q.subject.to_string();
-            let s = s.trim_matches(['<', '>']);
-            s == sequence.as_str()
-                || s == robot.as_str()
-                || prefixes.iter().any(|p| s.starts_with(p.as_str()))
-        })
-        .collect();
+    // Remove the previous sequence and cell: their own triples, and those of their skills, arms
+    // and grippers (found through the links, not by scanning the graph).
+    let mut subjects: Vec<NamedNode> = vec![sequence.clone(), robot.clone()];
+    let linked = |tx: &oxigraph::store::Transaction<'_>,
+                  s: &NamedNode,
+                  p: NamedNodeRef<'_>|
+     -> Result<Vec<NamedNode>> {
+        tx.quads_for_pattern(Some(s.as_ref().into()), Some(p), None, Some(g.as_ref()))
+            .filter_map(|q| match q {
+                Ok(q) => match q.object {
+                    Term::NamedNode(n) => Some(Ok(n)),
+                    _ => None,
+                },
+                Err(e) => Some(Err(e.into())),
+            })
+            .collect()
+    };
+    subjects.extend(linked(&tx, &sequence, fa::HAS_SKILL)?);
+    let arms = linked(&tx, &robot, fa::HAS_ARM)?;
+    for arm in &arms {
+        subjects.extend(linked(&tx, arm, fa::HAS_GRIPPER)?);
+    }
+    subjects.extend(arms);
+    let mut old = Vec::new();
+    for subject in &subjects {
+        for q in tx.quads_for_pattern(Some(subject.as_ref().into()), None, None, Some(g.as_ref())) {
+            old.push(q?);
+        }
+    }
     for q in &old {
         tx.remove(q);
     }
