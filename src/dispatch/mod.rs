@@ -119,15 +119,19 @@ pub fn dispatch(
             reason,
             state: world.facts(kb).unwrap_or_default(),
         };
+        let record = |end: f64, outcome: String| Record {
+            index: skill.index,
+            kind: skill.kind,
+            arm: command.arm.clone(),
+            start: clock,
+            end,
+            outcome,
+        };
         if skill.kind == SkillKind::MultiContact {
-            records.push(Record {
-                index: skill.index,
-                kind: skill.kind,
-                arm: command.arm.clone(),
-                start: clock,
-                end: clock,
-                outcome: "skipped: no skill performs multi-contact actions yet".into(),
-            });
+            records.push(record(
+                clock,
+                "skipped: no skill performs multi-contact actions yet".into(),
+            ));
             continue;
         }
         if let Some(failed) = world.precondition(kb, skill)? {
@@ -137,14 +141,7 @@ pub fn dispatch(
         let observed = match backend.execute(&command) {
             Ok(o) => o,
             Err(f) => {
-                records.push(Record {
-                    index: skill.index,
-                    kind: skill.kind,
-                    arm: command.arm.clone(),
-                    start: clock,
-                    end: clock,
-                    outcome: f.to_string(),
-                });
+                records.push(record(clock, f.to_string()));
                 stop = Some(stopped(format!(
                     "the {} backend failed: {f}",
                     backend.name()
@@ -153,16 +150,9 @@ pub fn dispatch(
             }
         };
         world.apply_effect(kb, skill)?;
-        let record = Record {
-            index: skill.index,
-            kind: skill.kind,
-            arm: command.arm.clone(),
-            start: clock,
-            end: clock + observed.duration,
-            outcome: "ok".into(),
-        };
-        clock = record.end;
-        records.push(record);
+        let done = record(clock + observed.duration, "ok".into());
+        clock = done.end;
+        records.push(done);
         let about: Vec<&str> = [skill.moved(), skill.onto()]
             .into_iter()
             .flatten()
