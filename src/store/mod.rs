@@ -9,8 +9,6 @@ pub mod iri;
 pub mod rows;
 mod triples;
 
-use std::path::Path;
-
 use oxigraph::model::{
     GraphName, GraphNameRef, NamedNode, NamedNodeRef, NamedOrBlankNode, Quad, Term, Triple,
 };
@@ -65,7 +63,7 @@ impl KnowledgeBase {
 
     /// A knowledge base persisted in `dir` (created if absent); the schema is (re)loaded.
     #[cfg(feature = "rocksdb")]
-    pub fn open(dir: &Path) -> Result<Self> {
+    pub fn open(dir: &std::path::Path) -> Result<Self> {
         let kb = KnowledgeBase {
             store: Store::open(dir)?,
         };
@@ -241,18 +239,4 @@ impl KnowledgeBase {
     pub fn is_empty(&self) -> Result<bool> {
         Ok(self.store.is_empty()?)
     }
-}
-
-/// `PREFIX` lines for the usual namespaces, prepended to built-in queries.
-pub fn prefix_header() -> String {
-    ontology::PREFIXES
-        .iter()
-        .map(|(p, iri)| format!("PREFIX {p}: <{iri}>"))
-        .collect::<Vec<_>>()
-        .join("\n")
-}
-
-/// Reads a path that must exist, mapping the error to name it.
-pub fn read_bytes(path: &Path) -> Result<Vec<u8>> {
-    std::fs::read(path).map_err(|e| Error::io(path, e))
 }
