@@ -3,7 +3,11 @@
 //! Unlike the document, every name is resolved to an index, every length is in metres and every
 //! rotation is a unit quaternion, so later stages never re-check the input.
 
+use std::sync::Arc;
+
 use nalgebra::{Isometry3, Point3, Unit, Vector3};
+
+use crate::analyze::Mesh;
 
 use crate::import::document::PlanStrategy;
 use crate::vocab;
@@ -20,12 +24,34 @@ pub struct Assembly {
     pub strategy: PlanStrategy,
     /// Contact gap in metres.
     pub contact_tolerance: f64,
+    /// How the contact matrix is derived.
+    pub contact_method: ContactMethod,
     /// Part occurrences.
     pub parts: Vec<Part>,
     /// Joints and constraints.
     pub relations: Vec<Relation>,
     /// Snapshots in creation order (at least one).
     pub snapshots: Vec<Snapshot>,
+}
+
+/// How a snapshot's contact matrix is derived.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum ContactMethod {
+    /// Exact proximity of the parts' shapes (meshes or primitives), within the tolerance.
+    #[default]
+    Exact,
+    /// The thesis's heuristic: world-aligned bounding boxes grown by the tolerance overlap.
+    BoundingBox,
+}
+
+impl ContactMethod {
+    /// The name stored as `fa:contactMethod` and written in documents.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ContactMethod::Exact => "mesh",
+            ContactMethod::BoundingBox => "bounding-box",
+        }
+    }
 }
 
 /// One part occurrence.
@@ -78,12 +104,16 @@ pub enum Shape {
         /// Placement in the part frame.
         pose: Isometry3<f64>,
     },
-    /// A mesh file.
+    /// A triangle mesh read from a file.
     Mesh {
         /// Path as written in the document.
         path: String,
         /// Metres per mesh unit.
         scale: f64,
+        /// Placement of the mesh coordinates in the part frame.
+        pose: Isometry3<f64>,
+        /// The mesh, in the part frame and in metres.
+        mesh: Arc<Mesh>,
     },
 }
 

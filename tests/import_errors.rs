@@ -250,9 +250,13 @@ fn part_rules() {
         &["parts[1].shape", "exactly one"],
     );
     case(
-        "mesh-without-box",
+        "mesh-file-missing",
         |d| d["parts"][1]["shape"] = json!({"mesh": {"path": "plate.stl"}}),
-        &["parts[1].bounding_box", "mesh"],
+        &[
+            "parts[1].shape.mesh.path",
+            "cannot read mesh file",
+            "plate.stl",
+        ],
     );
     case(
         "inverted-bbox",

@@ -7,14 +7,18 @@
 
 mod contacts;
 mod mass;
+mod mesh;
+mod proximity;
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
 use nalgebra::{Isometry3, Matrix3, Point3, Unit, Vector3};
 
-use crate::model::{Aabb, Assembly, Shape};
+use crate::model::{Aabb, Assembly, ContactMethod, Shape};
 pub use contacts::{contacts_bbox, world_aabb};
-pub use mass::{primitive_mass_properties, MassProperties};
+pub use mass::{mass_properties, MassProperties};
+pub use mesh::{load_mesh, Mesh, MeshError, MAX_DEFECT_SHARE};
+pub use proximity::{collider, contacts_exact};
 
 /// Everything derived from one assembly.
 #[derive(Debug, Clone)]
@@ -94,7 +98,7 @@ pub fn analyze(asm: &Assembly, density: f64) -> Analysis {
             let derived = p
                 .shape
                 .as_ref()
-                .and_then(|s| primitive_mass_properties(s, p.mass, density, com));
+                .map(|s| mass_properties(s, p.mass, density, com));
             PartGeometry {
                 bbox_about_com: p.bounding_box.map(|b| Aabb {
                     min: Point3::from(b.min - com),
@@ -127,7 +131,10 @@ pub fn analyze(asm: &Assembly, density: f64) -> Analysis {
         .iter()
         .map(|s| SnapshotAnalysis {
             connections: connections(asm, &s.relations),
-            contacts: contacts_bbox(asm, &s.parts, asm.contact_tolerance),
+            contacts: match asm.contact_method {
+                ContactMethod::Exact => contacts_exact(asm, &s.parts, asm.contact_tolerance),
+                ContactMethod::BoundingBox => contacts_bbox(asm, &s.parts, asm.contact_tolerance),
+            },
             grounded: s
                 .parts
                 .iter()
@@ -184,8 +191,8 @@ fn connections(asm: &Assembly, relations: &[usize]) -> Vec<Connection> {
     out
 }
 
-/// The axis-aligned box of a primitive shape in its part frame (`None` for meshes).
-pub fn shape_aabb(shape: &Shape) -> Option<Aabb> {
+/// The axis-aligned box of a shape in its part frame.
+pub fn shape_aabb(shape: &Shape) -> Aabb {
     let (half, pose): (Vector3<f64>, &Isometry3<f64>) = match shape {
         Shape::Box { size, pose } => {
             let r: Matrix3<f64> = pose.rotation.to_rotation_matrix().into_inner();
@@ -202,21 +209,21 @@ pub fn shape_aabb(shape: &Shape) -> Option<Aabb> {
             });
             (half, pose)
         }
-        Shape::Mesh { .. } => return None,
+        Shape::Mesh { mesh, .. } => return mesh.aabb(),
     };
     let c = Point3::from(pose.translation.vector);
-    Some(Aabb {
+    Aabb {
         min: c - half,
         max: c + half,
-    })
+    }
 }
 
-/// The centre of a primitive shape in its part frame (`None` for meshes).
-pub fn shape_center(shape: &Shape) -> Option<Point3<f64>> {
+/// The centre of mass of a shape of uniform density, in its part frame.
+pub fn shape_center(shape: &Shape) -> Point3<f64> {
     match shape {
         Shape::Box { pose, .. } | Shape::Cylinder { pose, .. } => {
-            Some(Point3::from(pose.translation.vector))
+            Point3::from(pose.translation.vector)
         }
-        Shape::Mesh { .. } => None,
+        Shape::Mesh { mesh, .. } => mesh.centroid,
     }
 }

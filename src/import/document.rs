@@ -27,6 +27,10 @@ pub struct Document {
     /// Gap below which two parts count as in contact, in `length_unit`; default 0.2 mm.
     #[serde(default)]
     pub contact_tolerance: Option<f64>,
+    /// How contacts are derived: `mesh` (exact shape proximity, the default) or `bounding-box`
+    /// (the thesis's heuristic).
+    #[serde(default)]
+    pub contacts: ContactsDoc,
     /// Plan algorithm the assembly asks for: `general` (default) or `block-world`.
     #[serde(default)]
     pub plan_strategy: PlanStrategy,
@@ -63,6 +67,17 @@ impl PlanStrategy {
             PlanStrategy::BlockWorld => "block-world",
         }
     }
+}
+
+/// The contact method a document asks for.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ContactsDoc {
+    /// Exact proximity of shapes.
+    #[default]
+    Mesh,
+    /// Overlap of world-aligned bounding boxes (thesis Sec. 5.1.3.3).
+    BoundingBox,
 }
 
 /// Unit of the lengths in a document.
@@ -152,7 +167,8 @@ pub struct ShapeDoc {
     /// A mesh file.
     #[serde(default)]
     pub mesh: Option<MeshShapeDoc>,
-    /// Where a primitive sits in the part frame (default: centred at the origin, unrotated).
+    /// Where the primitive or the mesh's coordinate frame sits in the part frame (default: at
+    /// the origin, unrotated).
     #[serde(default)]
     pub pose: Option<PoseDoc>,
 }

@@ -91,7 +91,8 @@ pub fn load_document(path: &Path) -> Result<LoadedDocument> {
 /// included, are returned for `flexasm lint` to report.
 pub fn lint_document(path: &Path) -> Result<(Assembly, Analysis, Vec<lint::Finding>)> {
     let doc = parse::read_document(path)?;
-    let assembly = resolve::resolve(&doc).map_err(|problems| Error::Document {
+    let base = path.parent().unwrap_or_else(|| Path::new("."));
+    let assembly = resolve::resolve(&doc, base).map_err(|problems| Error::Document {
         file: path.to_path_buf(),
         problems,
     })?;

@@ -4,12 +4,13 @@
 //! collected (not just the first), each with its JSON path and a fix.
 
 use std::collections::{HashMap, HashSet};
+use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Point3, Quaternion, Translation3, Unit, UnitQuaternion, Vector3};
 
 use super::document::*;
 use crate::error::Problem;
-use crate::model::{self, Aabb, RelationKind, Shape, Surface};
+use crate::model::{self, Aabb, RelationKind, Surface};
 
 /// Default contact gap: 0.2 mm, whatever the document's unit.
 pub const DEFAULT_CONTACT_TOLERANCE: f64 = 0.0002;
@@ -19,10 +20,14 @@ const MAX_LENGTH: f64 = 1.0e4;
 const UNIT_TOLERANCE: f64 = 1e-6;
 
 /// Resolves a document, or returns every problem found in it.
-pub fn resolve(doc: &Document) -> Result<model::Assembly, Vec<Problem>> {
+///
+/// Mesh paths are relative to `base`, the document's folder.
+pub fn resolve(doc: &Document, base: &Path) -> Result<model::Assembly, Vec<Problem>> {
     let mut r = Resolver {
         problems: Vec::new(),
         scale: doc.length_unit.scale(),
+        base: base.to_path_buf(),
+        meshes: HashMap::new(),
     };
     let asm = r.assembly(doc);
     if r.problems.is_empty() {
@@ -110,6 +115,10 @@ pub fn parse_part_name(name: &str) -> Option<(String, u32)> {
 struct Resolver {
     problems: Vec<Problem>,
     scale: f64,
+    /// Folder mesh paths are relative to.
+    base: PathBuf,
+    /// Meshes already loaded, by path, unit scale and placement (parts share component meshes).
+    meshes: HashMap<String, std::sync::Arc<crate::analyze::Mesh>>,
 }
 
 impl Resolver {
@@ -285,6 +294,10 @@ impl Resolver {
             label: doc.label.clone(),
             strategy: doc.plan_strategy,
             contact_tolerance,
+            contact_method: match doc.contacts {
+                ContactsDoc::Mesh => model::ContactMethod::Exact,
+                ContactsDoc::BoundingBox => model::ContactMethod::BoundingBox,
+            },
             parts,
             relations: relations.into_iter().flatten().collect(),
             snapshots,
@@ -344,17 +357,10 @@ impl Resolver {
         let inertia = p.inertia.as_ref().map(|t| self.inertia(&path, t));
         let bounding_box = match &p.bounding_box {
             Some(b) => self.aabb(&format!("{path}.bounding_box"), b),
-            None => shape.as_ref().and_then(crate::analyze::shape_aabb),
+            None => shape.as_ref().map(crate::analyze::shape_aabb),
         };
-        if bounding_box.is_none() && matches!(shape, Some(Shape::Mesh { .. })) {
-            self.fail(
-                format!("{path}.bounding_box"),
-                "a mesh part needs a bounding box: meshes are not read yet",
-                "give `bounding_box` {\"min\": [..], \"max\": [..]} in the part frame",
-            );
-        }
         let center_of_mass = explicit_com
-            .or_else(|| shape.as_ref().and_then(crate::analyze::shape_center))
+            .or_else(|| shape.as_ref().map(crate::analyze::shape_center))
             .or_else(|| bounding_box.map(|b| nalgebra::center(&b.min, &b.max)))
             .unwrap_or_else(Point3::origin);
         let grasp = match &p.grasp {
@@ -376,74 +382,6 @@ impl Resolver {
             inertia,
             bounding_box,
         }
-    }
-
-    fn shape(&mut self, part_path: &str, s: &ShapeDoc) -> Option<Shape> {
-        let path = format!("{part_path}.shape");
-        let given = [s.r#box.is_some(), s.cylinder.is_some(), s.mesh.is_some()]
-            .iter()
-            .filter(|b| **b)
-            .count();
-        if given != 1 {
-            self.fail(
-                &path,
-                format!("gives {given} shapes"),
-                "give exactly one of `box`, `cylinder` or `mesh`",
-            );
-            return None;
-        }
-        let pose = s
-            .pose
-            .as_ref()
-            .map(|p| self.pose(&format!("{path}.pose"), p))
-            .unwrap_or_else(Isometry3::identity);
-        if let Some(b) = &s.r#box {
-            let ok = b.size.iter().all(|v| v.is_finite() && *v > 0.0);
-            if !ok {
-                self.fail(
-                    format!("{path}.box.size"),
-                    format!("box size {:?} is not three positive numbers", b.size),
-                    "give the three edge lengths, each > 0",
-                );
-                return None;
-            }
-            return Some(Shape::Box {
-                size: Vector3::from(b.size) * self.scale,
-                pose,
-            });
-        }
-        if let Some(c) = &s.cylinder {
-            let r = self.positive(&format!("{path}.cylinder.radius"), c.radius, "radius");
-            let h = self.positive(&format!("{path}.cylinder.height"), c.height, "height");
-            if !(r > 0.0 && h > 0.0 && r.is_finite() && h.is_finite()) {
-                return None;
-            }
-            return Some(Shape::Cylinder {
-                radius: r * self.scale,
-                height: h * self.scale,
-                pose,
-            });
-        }
-        let m = s.mesh.as_ref()?;
-        if s.pose.is_some() {
-            self.fail(
-                format!("{path}.pose"),
-                "a mesh has no shape pose: its coordinates are in the part frame",
-                "remove `pose` from the mesh shape",
-            );
-        }
-        if m.path.trim().is_empty() {
-            self.fail(
-                format!("{path}.mesh.path"),
-                "mesh path is empty",
-                "give the mesh file's path relative to the document",
-            );
-            return None;
-        }
-        Some(Shape::Mesh {
-            path: m.path.clone(),
-            scale: m.unit.scale(),
-        })
     }
 
     fn inertia(&mut self, part_path: &str, t: &InertiaDoc) -> [f64; 6] {
@@ -591,4 +529,5 @@ impl Resolver {
     }
 }
 
+mod shape;
 mod snapshots;

@@ -224,7 +224,7 @@ pub fn write_assembly(
         w.individual(&s, fa::SNAPSHOT);
         w.label(&s, &snap.name);
         w.integer(&s, fa::SNAPSHOT_INDEX, index as i64);
-        w.string(&s, fa::CONTACT_METHOD, "bounding-box");
+        w.string(&s, fa::CONTACT_METHOD, asm.contact_method.as_str());
         w.double(&s, fa::CONTACT_TOLERANCE, asm.contact_tolerance);
         for &p in &snap.parts {
             w.add(&s, fa::INCLUDES_PART, part_iris[p].clone());
@@ -308,10 +308,13 @@ fn shape_quads(w: &mut Writer, part: &NamedNode, shape: &Shape) {
             w.double(&n, fa::HEIGHT, *height);
             shape_pose(w, &n, pose);
         }
-        Shape::Mesh { path, scale } => {
+        Shape::Mesh {
+            path, scale, pose, ..
+        } => {
             w.individual(&n, fa::MESH_SHAPE);
             w.string(&n, fa::MESH_PATH, path);
             w.double(&n, fa::MESH_UNIT_SCALE, *scale);
+            shape_pose(w, &n, pose);
         }
     }
 }
