@@ -5,6 +5,7 @@
 //! one store transaction, so a bad document never leaves anything behind.
 
 pub mod document;
+pub mod o2ac;
 pub mod parse;
 pub mod rdf;
 pub mod resolve;
@@ -20,7 +21,7 @@ use crate::store::{AssemblySummary, KnowledgeBase, DEFAULT_DENSITY};
 /// What kind of input a path is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum InputKind {
-    /// An assembly document (`.json`, `.yaml`, `.yml`).
+    /// An assembly document (`.json`, `.yaml`, `.yml`), an o2ac sidecar, or an o2ac folder.
     Document,
     /// An exported graph (`.owl`, `.rdf`, `.ttl`, `.nt`).
     Rdf,
@@ -28,7 +29,7 @@ pub enum InputKind {
 
 /// Classifies a path by its extension.
 pub fn input_kind(path: &Path) -> Result<InputKind> {
-    if parse::Syntax::from_path(path).is_some() {
+    if parse::Syntax::from_path(path).is_some() || o2ac::is_assembly_dir(path) {
         Ok(InputKind::Document)
     } else if rdf::rdf_format(path).is_some() {
         Ok(InputKind::Rdf)
@@ -90,9 +91,8 @@ pub fn load_document(path: &Path) -> Result<LoadedDocument> {
 /// Fails only on problems that stop the model from being resolved; rule findings, errors
 /// included, are returned for `flexasm lint` to report.
 pub fn lint_document(path: &Path) -> Result<(Assembly, Analysis, Vec<lint::Finding>)> {
-    let doc = parse::read_document(path)?;
-    let base = path.parent().unwrap_or_else(|| Path::new("."));
-    let assembly = resolve::resolve(&doc, base).map_err(|problems| Error::Document {
+    let (doc, base) = parse::read_input(path)?;
+    let assembly = resolve::resolve(&doc, &base).map_err(|problems| Error::Document {
         file: path.to_path_buf(),
         problems,
     })?;

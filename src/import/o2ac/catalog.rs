@@ -1,0 +1,202 @@
+//! The o2ac part catalogue: `parts_list.yaml` and `object_metadata/<name>.yaml`.
+//!
+//! Numbers in the metadata may be written as expressions (`-pi/2`); they are evaluated here so
+//! later steps only see poses.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use serde::Deserialize;
+
+use super::expr;
+use crate::error::{Error, Problem, Result};
+
+/// One catalogue entry with its metadata.
+#[derive(Debug, Clone)]
+pub struct CatalogPart {
+    /// The numeric id (`part_<id>` in the mating file).
+    pub id: u32,
+    /// The part's name, e.g. `shaft` (trimmed).
+    pub name: String,
+    /// Mesh file relative to the assembly folder (`meshes/<cad>`), if the file exists.
+    pub mesh: Option<String>,
+    /// Named frames on the part, in the part frame.
+    pub subframes: BTreeMap<String, Isometry3<f64>>,
+    /// Grasp points in file order.
+    pub grasps: Vec<(String, Isometry3<f64>)>,
+    /// Placement of the mesh coordinates in the part frame.
+    pub mesh_pose: Isometry3<f64>,
+}
+
+#[derive(Deserialize)]
+struct PartsList {
+    parts_list: Vec<Entry>,
+}
+
+#[derive(Deserialize)]
+struct Entry {
+    id: u32,
+    name: String,
+    cad: String,
+}
+
+#[derive(Deserialize, Default)]
+struct Metadata {
+    #[serde(default)]
+    subframes: Vec<Named>,
+    #[serde(default)]
+    grasp_points: Vec<Grasp>,
+    #[serde(default)]
+    mesh_pose: Vec<MeshPose>,
+}
+
+#[derive(Deserialize)]
+struct Named {
+    name: String,
+    pose_xyzrpy: Vec<Number>,
+}
+
+#[derive(Deserialize)]
+struct Grasp {
+    grasp_name: String,
+    pose_xyzrpy: Vec<Number>,
+}
+
+#[derive(Deserialize)]
+struct MeshPose {
+    pose_xyzrpy: Vec<Number>,
+}
+
+/// A number or an expression string.
+#[derive(Deserialize, Debug, Clone)]
+#[serde(untagged)]
+pub enum Number {
+    /// A literal number.
+    Value(f64),
+    /// An expression such as `-pi/2`.
+    Text(String),
+}
+
+impl Number {
+    /// The value, evaluating expressions.
+    pub fn value(&self) -> std::result::Result<f64, String> {
+        match self {
+            Number::Value(v) => Ok(*v),
+            Number::Text(t) => expr::eval(t),
+        }
+    }
+}
+
+impl Default for Number {
+    fn default() -> Self {
+        Number::Value(0.0)
+    }
+}
+
+/// A pose from x, y, z (metres) and roll, pitch, yaw (radians, fixed axes as in ROS).
+pub fn xyzrpy(xyz: [f64; 3], rpy: [f64; 3]) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::new(xyz[0], xyz[1], xyz[2]),
+        UnitQuaternion::from_euler_angles(rpy[0], rpy[1], rpy[2]),
+    )
+}
+
+fn pose_of(values: &[Number], place: &str, problems: &mut Vec<Problem>) -> Isometry3<f64> {
+    if values.len() != 6 {
+        problems.push(Problem::new(
+            place,
+            format!("has {} numbers, not 6", values.len()),
+            "write `pose_xyzrpy: [x, y, z, roll, pitch, yaw]`",
+        ));
+        return Isometry3::identity();
+    }
+    let mut v = [0.0; 6];
+    for (k, n) in values.iter().enumerate() {
+        match n.value() {
+            Ok(x) => v[k] = x,
+            Err(e) => problems.push(Problem::new(
+                format!("{place}[{k}]"),
+                e,
+                "write a number or an expression of numbers, `pi`, + - * / and parentheses",
+            )),
+        }
+    }
+    xyzrpy([v[0], v[1], v[2]], [v[3], v[4], v[5]])
+}
+
+fn read_yaml<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+        path: path.to_path_buf(),
+        source: e,
+    })?;
+    let de = serde_yaml_ng::Deserializer::from_str(&text);
+    serde_path_to_error::deserialize(de).map_err(|e| Error::Document {
+        file: path.to_path_buf(),
+        problems: vec![Problem::new(
+            e.path().to_string(),
+            e.inner().to_string(),
+            "see docs/o2ac.md for the fields of o2ac files",
+        )],
+    })
+}
+
+/// Reads the catalogue of an o2ac assembly folder; every metadata problem is reported at once.
+pub fn read_catalog(dir: &Path) -> Result<Vec<CatalogPart>> {
+    let list: PartsList = read_yaml(&dir.join("parts_list.yaml"))?;
+    let mut parts = Vec::new();
+    let mut problems = Vec::new();
+    let mut file_of_problems: Option<PathBuf> = None;
+    for e in list.parts_list {
+        let name = e.name.trim().to_string();
+        let meta_path = dir.join("object_metadata").join(format!("{name}.yaml"));
+        let meta: Metadata = if meta_path.exists() {
+            read_yaml(&meta_path)?
+        } else {
+            Metadata::default()
+        };
+        let before = problems.len();
+        let place = |what: &str, k: usize| format!("{name}.yaml: {what}[{k}].pose_xyzrpy");
+        let subframes = meta
+            .subframes
+            .iter()
+            .enumerate()
+            .map(|(k, s)| {
+                let pose = pose_of(&s.pose_xyzrpy, &place("subframes", k), &mut problems);
+                (s.name.trim().to_string(), pose)
+            })
+            .collect();
+        let grasps = meta
+            .grasp_points
+            .iter()
+            .enumerate()
+            .map(|(k, g)| {
+                let pose = pose_of(&g.pose_xyzrpy, &place("grasp_points", k), &mut problems);
+                (g.grasp_name.trim().to_string(), pose)
+            })
+            .collect();
+        let mesh_pose = match meta.mesh_pose.first() {
+            Some(m) => pose_of(&m.pose_xyzrpy, &place("mesh_pose", 0), &mut problems),
+            None => Isometry3::identity(),
+        };
+        if problems.len() > before && file_of_problems.is_none() {
+            file_of_problems = Some(meta_path.clone());
+        }
+        let mesh_rel = format!("meshes/{}", e.cad.trim());
+        parts.push(CatalogPart {
+            id: e.id,
+            name,
+            mesh: dir.join(&mesh_rel).is_file().then_some(mesh_rel),
+            subframes,
+            grasps,
+            mesh_pose,
+        });
+    }
+    if !problems.is_empty() {
+        return Err(Error::Document {
+            file: file_of_problems.unwrap_or_else(|| dir.to_path_buf()),
+            problems,
+        });
+    }
+    Ok(parts)
+}

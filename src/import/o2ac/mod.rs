@@ -1,0 +1,543 @@
+//! Team O2AC's assembly database as an assembly document.
+//!
+//! An o2ac assembly folder (`parts_list.yaml`, `object_metadata/`, `frames_to_mate.csv`,
+//! `meshes/`) becomes the same [`Document`] a CAD plugin would write, so every rule of the
+//! resolver and linter applies: each mating is a relation (the frames give the aligned surfaces
+//! and the insertion axis, which is the child frame's X axis), the root of the mating tree is
+//! grounded, every part's final pose follows from the tree, grasp points become grasp poses.
+//! A sidecar ([`sidecar::Sidecar`]) adds what the tree omits. The mapping is in `docs/o2ac.md`.
+
+mod catalog;
+pub mod expr;
+pub mod sidecar;
+mod tree;
+
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Isometry3, Point3, Vector3};
+
+use self::catalog::{read_catalog, xyzrpy, CatalogPart, Number};
+use self::sidecar::{Sidecar, SIDECAR_TAG};
+use self::tree::{read_matings, RawMating};
+use super::document::*;
+use crate::error::{Error, Problem, Result};
+
+/// Environment variable naming the o2ac database folder (overrides a sidecar's).
+pub const O2AC_DIR_VAR: &str = "FLEXASM_O2AC_DIR";
+
+/// Whether `path` is an o2ac assembly folder.
+pub fn is_assembly_dir(path: &Path) -> bool {
+    path.is_dir() && path.join("frames_to_mate.csv").is_file()
+}
+
+/// The document of an o2ac assembly folder alone (mating tree only); the second value is the
+/// folder mesh paths are relative to.
+pub fn document_from_dir(dir: &Path) -> Result<(Document, PathBuf)> {
+    let name = dir
+        .canonicalize()
+        .ok()
+        .and_then(|d| d.file_name().map(|f| f.to_string_lossy().into_owned()))
+        .unwrap_or_else(|| "o2ac".into());
+    let name: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "-_.".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let side = Sidecar {
+        flexasm: SIDECAR_TAG.into(),
+        o2ac_database: None,
+        o2ac_assembly: String::new(),
+        name,
+        label: None,
+        density: None,
+        masses: BTreeMap::new(),
+        contact_tolerance: None,
+        contacts: ContactsDoc::Mesh,
+        relations: BTreeMap::new(),
+        parts: Vec::new(),
+        matings: Vec::new(),
+        initial_poses: BTreeMap::new(),
+        snapshots: Vec::new(),
+    };
+    build(dir, &side, dir)
+}
+
+/// The document of a sidecar and the o2ac folder it names.
+pub fn document_from_sidecar(path: &Path, side: &Sidecar) -> Result<(Document, PathBuf)> {
+    let here = path.parent().unwrap_or_else(|| Path::new("."));
+    let database = match std::env::var_os(O2AC_DIR_VAR) {
+        Some(d) => PathBuf::from(d),
+        None => here.join(side.o2ac_database.as_deref().unwrap_or(".")),
+    };
+    let dir = database.join(&side.o2ac_assembly);
+    if !is_assembly_dir(&dir) {
+        return Err(Error::document(
+            path,
+            Problem::new(
+                "o2ac_assembly",
+                format!(
+                    "{} is not an o2ac assembly folder (no frames_to_mate.csv)",
+                    dir.display()
+                ),
+                format!(
+                    "set `o2ac_database` (relative to the sidecar) or the {O2AC_DIR_VAR} \
+                     environment variable to the folder holding `{}`",
+                    side.o2ac_assembly
+                ),
+            ),
+        ));
+    }
+    build(&dir, side, path)
+}
+
+/// A resolved frame: the part (index into the document's parts) and the frame in its part frame.
+#[derive(Clone, Copy)]
+struct Frame {
+    part: usize,
+    pose: Isometry3<f64>,
+}
+
+/// One mating, frames resolved.
+struct Mating {
+    place: String,
+    name: Option<String>,
+    kind: String,
+    parent: Frame,
+    child: Frame,
+    offset: Isometry3<f64>,
+    inside: Option<bool>,
+}
+
+struct Builder<'a> {
+    catalog: &'a [CatalogPart],
+    /// Document parts: name and catalogue index.
+    parts: Vec<(String, usize)>,
+    by_name: HashMap<String, usize>,
+    problems: Vec<Problem>,
+}
+
+impl Builder<'_> {
+    fn part_named(&mut self, name: &str, place: &str) -> Option<usize> {
+        if let Some(&i) = self.by_name.get(name) {
+            return Some(i);
+        }
+        let component = name.split(':').next().unwrap_or(name);
+        match self.catalog.iter().position(|c| c.name == component) {
+            Some(k) => {
+                self.parts.push((name.to_string(), k));
+                self.by_name.insert(name.to_string(), self.parts.len() - 1);
+                Some(self.parts.len() - 1)
+            }
+            None => {
+                let known: Vec<&str> = self.catalog.iter().map(|c| c.name.as_str()).collect();
+                self.problems.push(Problem::new(
+                    place,
+                    format!("no part `{component}` in parts_list.yaml"),
+                    format!("use one of: {}", known.join(", ")),
+                ));
+                None
+            }
+        }
+    }
+
+    /// `part_<id>_<subframe>` or `<part name>/<subframe>`; `origin` is the part frame.
+    fn frame(&mut self, text: &str, place: &str) -> Option<Frame> {
+        let (part, sub) = if let Some((p, s)) = text.split_once('/') {
+            (self.part_named(p, place)?, s.to_string())
+        } else {
+            let rest = text.strip_prefix("part_");
+            let split = rest.and_then(|r| r.split_once('_'));
+            let Some((id, sub)) = split.and_then(|(i, s)| Some((i.parse::<u32>().ok()?, s))) else {
+                self.problems.push(Problem::new(
+                    place,
+                    format!(
+                        "frame `{text}` is neither `part_<id>_<subframe>` nor `<part>/<subframe>`"
+                    ),
+                    "write frames as in frames_to_mate.csv, e.g. part_03_front_hole",
+                ));
+                return None;
+            };
+            let Some(k) = self.catalog.iter().position(|c| c.id == id) else {
+                self.problems.push(Problem::new(
+                    place,
+                    format!("frame `{text}`: no part with id {id} in parts_list.yaml"),
+                    "use an id listed in parts_list.yaml",
+                ));
+                return None;
+            };
+            let name = format!("{}:1", self.catalog[k].name);
+            (self.part_named(&name, place)?, sub.to_string())
+        };
+        let c = &self.catalog[self.parts[part].1];
+        if sub == "origin" {
+            return Some(Frame {
+                part,
+                pose: Isometry3::identity(),
+            });
+        }
+        match c.subframes.get(&sub) {
+            Some(pose) => Some(Frame { part, pose: *pose }),
+            None => {
+                let known: Vec<&str> = c.subframes.keys().map(String::as_str).collect();
+                self.problems.push(Problem::new(
+                    place,
+                    format!("part `{}` has no subframe `{sub}`", c.name),
+                    format!("use `origin` or one of: {}", known.join(", ")),
+                ));
+                None
+            }
+        }
+    }
+}
+
+fn numbers(v: &[Number; 3], place: &str, problems: &mut Vec<Problem>) -> [f64; 3] {
+    let mut out = [0.0; 3];
+    for (k, n) in v.iter().enumerate() {
+        match n.value() {
+            Ok(x) => out[k] = x,
+            Err(e) => problems.push(Problem::new(
+                format!("{place}[{k}]"),
+                e,
+                "write a number or an expression of numbers, `pi`, + - * / and parentheses",
+            )),
+        }
+    }
+    out
+}
+
+fn build(dir: &Path, side: &Sidecar, source: &Path) -> Result<(Document, PathBuf)> {
+    let catalog = read_catalog(dir)?;
+    let raw = read_matings(&dir.join("frames_to_mate.csv"))?;
+    if raw.is_empty() && side.matings.is_empty() {
+        return Err(Error::document(
+            dir.join("frames_to_mate.csv"),
+            Problem::new(
+                "",
+                "has no matings: the parts' final poses and relations are unknown",
+                "write a sidecar (docs/o2ac.md) whose `matings` place the parts",
+            ),
+        ));
+    }
+    let mut b = Builder {
+        catalog: &catalog,
+        parts: Vec::new(),
+        by_name: HashMap::new(),
+        problems: Vec::new(),
+    };
+    let mut matings = Vec::new();
+    for m in &raw {
+        let (parent, child) = (b.frame(&m.parent, &m.place), b.frame(&m.child, &m.place));
+        let over = side.relations.get(&m.child).cloned().unwrap_or_default();
+        if let (Some(parent), Some(child)) = (parent, child) {
+            matings.push(tree_mating(m, parent, child, over));
+        }
+    }
+    for key in side.relations.keys() {
+        if !raw.iter().any(|m| &m.child == key) {
+            b.problems.push(Problem::new(
+                format!("relations.{key}"),
+                "no mating in frames_to_mate.csv has this child frame",
+                "key relation overrides by the child frame of a mating-tree line",
+            ));
+        }
+    }
+    let mut at = HashMap::new();
+    for (k, p) in side.parts.iter().enumerate() {
+        let place = format!("parts[{k}]");
+        if b.by_name.contains_key(&p.name) {
+            b.problems.push(Problem::new(
+                format!("{place}.name"),
+                format!("part `{}` is already in the assembly", p.name),
+                "give each added part its own instance number",
+            ));
+            continue;
+        }
+        let Some(i) = b.part_named(&p.name, &format!("{place}.name")) else {
+            continue;
+        };
+        if let Some(fp) = &p.at {
+            let frame = b.frame(&fp.frame, &format!("{place}.at.frame"));
+            let rpy = numbers(&fp.rpy, &format!("{place}.at.rpy"), &mut b.problems);
+            let xyz = numbers(&fp.xyz, &format!("{place}.at.xyz"), &mut b.problems);
+            if let Some(f) = frame {
+                at.insert(i, (f, xyzrpy(xyz, rpy)));
+            }
+        }
+    }
+    for (k, m) in side.matings.iter().enumerate() {
+        let place = format!("matings[{k}]");
+        let parent = b.frame(&m.parent, &format!("{place}.parent"));
+        let child = b.frame(&m.child, &format!("{place}.child"));
+        let rpy = numbers(&m.rpy, &format!("{place}.rpy"), &mut b.problems);
+        let xyz = numbers(&m.xyz, &format!("{place}.xyz"), &mut b.problems);
+        if let (Some(parent), Some(child)) = (parent, child) {
+            matings.push(Mating {
+                place,
+                name: m.name.clone(),
+                kind: m.kind.clone(),
+                parent,
+                child,
+                offset: xyzrpy(xyz, rpy),
+                inside: m.inside,
+            });
+        }
+    }
+    let poses = solve_poses(&mut b, &matings, &at);
+    let doc = to_document(&b, side, &matings, &poses);
+    if !b.problems.is_empty() {
+        return Err(Error::Document {
+            file: source.to_path_buf(),
+            problems: b.problems,
+        });
+    }
+    Ok((doc, dir.to_path_buf()))
+}
+
+fn tree_mating(
+    m: &RawMating,
+    parent: Frame,
+    child: Frame,
+    over: sidecar::RelationOverride,
+) -> Mating {
+    Mating {
+        place: m.place.clone(),
+        name: over.name,
+        kind: over.kind.unwrap_or_else(|| "insert".into()),
+        parent,
+        child,
+        offset: m.offset,
+        inside: None,
+    }
+}
+
+/// Whether a relation name marks a multi-contact group (`_G<n>`), whose child is deformable and
+/// so placed by its first relation only.
+fn grouped(m: &Mating) -> bool {
+    m.name
+        .as_deref()
+        .and_then(|n| super::resolve::parse_relation_name(n).ok())
+        .is_some_and(|n| n.group.is_some())
+}
+
+/// Final poses from the tree: the root (a part that is never a child) at the origin, every
+/// child at `parent * parent_frame * offset * child_frame⁻¹`. Placing a part twice must agree.
+fn solve_poses(
+    b: &mut Builder,
+    matings: &[Mating],
+    at: &HashMap<usize, (Frame, Isometry3<f64>)>,
+) -> Vec<Option<Isometry3<f64>>> {
+    let n = b.parts.len();
+    let mut pose: Vec<Option<Isometry3<f64>>> = vec![None; n];
+    let is_child: Vec<bool> = (0..n)
+        .map(|i| matings.iter().any(|m| m.child.part == i) || at.contains_key(&i))
+        .collect();
+    let roots: Vec<usize> = (0..n).filter(|&i| !is_child[i]).collect();
+    match roots.as_slice() {
+        [r] => pose[*r] = Some(Isometry3::identity()),
+        [] => b.problems.push(Problem::new(
+            "frames_to_mate.csv",
+            "every part is the child of a mating: the tree has no root",
+            "remove the mating that closes the cycle",
+        )),
+        many => {
+            let names: Vec<&str> = many.iter().map(|&i| b.parts[i].0.as_str()).collect();
+            b.problems.push(Problem::new(
+                "frames_to_mate.csv",
+                format!(
+                    "the matings form {} trees, rooted at {}",
+                    many.len(),
+                    names.join(", ")
+                ),
+                "connect every part to the base plate by a chain of matings",
+            ));
+        }
+    }
+    loop {
+        let mut progress = false;
+        for m in matings {
+            let (Some(p), None) = (pose[m.parent.part], pose[m.child.part]) else {
+                continue;
+            };
+            if at.contains_key(&m.child.part) {
+                continue;
+            }
+            pose[m.child.part] = Some(p * m.parent.pose * m.offset * m.child.pose.inverse());
+            progress = true;
+        }
+        for (&i, (f, off)) in at {
+            if let (None, Some(p)) = (pose[i], pose[f.part]) {
+                pose[i] = Some(p * f.pose * off);
+                progress = true;
+            }
+        }
+        if !progress {
+            break;
+        }
+    }
+    for m in matings {
+        let (Some(p), Some(c)) = (pose[m.parent.part], pose[m.child.part]) else {
+            continue;
+        };
+        let implied = p * m.parent.pose * m.offset * m.child.pose.inverse();
+        let dt = (implied.translation.vector - c.translation.vector).norm();
+        let da = implied.rotation.angle_to(&c.rotation);
+        if (dt > 1e-4 || da > 1e-3) && !grouped(m) {
+            b.problems.push(Problem::new(
+                &m.place,
+                format!(
+                    "places `{}` {:.2} mm / {:.2}° away from where its other mating puts it",
+                    b.parts[m.child.part].0,
+                    dt * 1000.0,
+                    da.to_degrees()
+                ),
+                "correct the offset so both matings agree",
+            ));
+        }
+    }
+    for (i, p) in pose.iter().enumerate() {
+        if p.is_none() && !roots.is_empty() {
+            b.problems.push(Problem::new(
+                "frames_to_mate.csv",
+                format!(
+                    "part `{}` is not connected to the root by any mating",
+                    b.parts[i].0
+                ),
+                "add a mating that places it",
+            ));
+        }
+    }
+    pose
+}
+
+fn pose_doc(p: &Isometry3<f64>) -> PoseDoc {
+    let q = p.rotation.quaternion();
+    PoseDoc {
+        position: Some(p.translation.vector.into()),
+        orientation: Some([q.i, q.j, q.k, q.w]),
+        rpy: None,
+    }
+}
+
+fn surface(point: Point3<f64>, normal: Vector3<f64>) -> SurfaceDoc {
+    SurfaceDoc {
+        point: point.coords.into(),
+        normal: normal.into(),
+    }
+}
+
+fn capitalised(kind: &str) -> String {
+    let mut c = kind.chars();
+    c.next()
+        .map(|f| f.to_uppercase().collect::<String>() + c.as_str())
+        .unwrap_or_default()
+}
+
+fn to_document(
+    b: &Builder,
+    side: &Sidecar,
+    matings: &[Mating],
+    poses: &[Option<Isometry3<f64>>],
+) -> Document {
+    let grounded = poses
+        .iter()
+        .enumerate()
+        .find(|(i, _)| !matings.iter().any(|m| m.child.part == *i))
+        .map(|(i, _)| i);
+    let parts = b
+        .parts
+        .iter()
+        .enumerate()
+        .map(|(i, (name, k))| {
+            let c = &b.catalog[*k];
+            let grasp = c
+                .grasps
+                .iter()
+                .position(|(n, _)| n == "default_grasp")
+                .unwrap_or(0);
+            PartDoc {
+                name: name.clone(),
+                grounded: Some(i) == grounded,
+                pose: pose_doc(&poses[i].unwrap_or_else(Isometry3::identity)),
+                initial_pose: side.initial_poses.get(name).cloned(),
+                grasp: c.grasps.get(grasp).map(|g| pose_doc(&g.1)),
+                alternative_grasps: c
+                    .grasps
+                    .iter()
+                    .enumerate()
+                    .filter(|(j, _)| *j != grasp)
+                    .map(|(_, g)| pose_doc(&g.1))
+                    .collect(),
+                shape: c.mesh.as_ref().map(|m| ShapeDoc {
+                    r#box: None,
+                    cylinder: None,
+                    mesh: Some(MeshShapeDoc {
+                        path: m.clone(),
+                        unit: LengthUnit::Mm,
+                    }),
+                    pose: (c.mesh_pose != Isometry3::identity()).then(|| pose_doc(&c.mesh_pose)),
+                }),
+                mass: side.masses.get(name).copied(),
+                center_of_mass: None,
+                inertia: None,
+                bounding_box: None,
+            }
+        })
+        .collect();
+    let mut used: HashMap<String, usize> = HashMap::new();
+    let relations = matings
+        .iter()
+        .map(|m| {
+            let component = b.parts[m.child.part].0.replace(':', "-");
+            let component = component
+                .strip_suffix("-1")
+                .unwrap_or(&component)
+                .to_string();
+            let name = m.name.clone().unwrap_or_else(|| {
+                let base = format!("{}:{component}", capitalised(&m.kind));
+                let k = used.entry(base.clone()).or_default();
+                *k += 1;
+                if *k == 1 {
+                    base
+                } else {
+                    format!("{base}-{k}")
+                }
+            });
+            // The child moves along its frame's X axis (o2ac convention: hole frames point into
+            // the hole, tip frames out of the tip, and mating flips one onto the other).
+            let axis_parent = (m.parent.pose * m.offset).rotation * Vector3::x();
+            let axis_child = m.child.pose.rotation * Vector3::x();
+            RelationDoc {
+                name,
+                kind: m.kind.clone(),
+                child: b.parts[m.child.part].0.clone(),
+                parent: b.parts[m.parent.part].0.clone(),
+                child_surface: surface(Point3::from(m.child.pose.translation.vector), axis_child),
+                parent_surface: surface(
+                    Point3::from(m.parent.pose.translation.vector),
+                    -axis_parent,
+                ),
+                distance: None,
+                inside: m.inside,
+            }
+        })
+        .collect();
+    Document {
+        flexasm: FORMAT_TAG.into(),
+        name: side.name.clone(),
+        label: side.label.clone(),
+        length_unit: LengthUnit::M,
+        contact_tolerance: side.contact_tolerance,
+        contacts: side.contacts,
+        plan_strategy: PlanStrategy::General,
+        density: side.density,
+        parts,
+        relations,
+        snapshots: side.snapshots.clone(),
+    }
+}
