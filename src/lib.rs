@@ -21,6 +21,7 @@
 
 pub mod analyze;
 pub mod backend;
+pub mod check;
 pub mod dispatch;
 pub mod error;
 pub mod export;

@@ -84,10 +84,13 @@ pub fn load_mesh(path: &Path, scale: f64, pose: &Isometry3<f64>) -> Result<Arc<M
         .map_err(|e| MeshError::new(format!("mesh file {shown}: {}", e.message), e.fix))
 }
 
+/// Corner points and triangles as a file gives them, before welding.
+type Soup = (Vec<Point3<f64>>, Vec<[u32; 3]>);
+
 /// STL: binary when the length is exactly what the triangle count says, whatever the header's
 /// first word; else ASCII. Some exporters begin binary headers with `solid`, which `stl_io`
 /// alone takes for ASCII, so such a header is blanked before handing the bytes over.
-fn read_stl(bytes: &[u8]) -> Result<(Vec<Point3<f64>>, Vec<[u32; 3]>), MeshError> {
+fn read_stl(bytes: &[u8]) -> Result<Soup, MeshError> {
     let binary = bytes.len() >= 84 && {
         let n = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize;
         n.checked_mul(50).and_then(|b| b.checked_add(84)) == Some(bytes.len())
@@ -123,7 +126,7 @@ fn read_stl(bytes: &[u8]) -> Result<(Vec<Point3<f64>>, Vec<[u32; 3]>), MeshError
 }
 
 /// OBJ: every object of the file, merged into one mesh (materials are ignored).
-fn read_obj(bytes: &[u8]) -> Result<(Vec<Point3<f64>>, Vec<[u32; 3]>), MeshError> {
+fn read_obj(bytes: &[u8]) -> Result<Soup, MeshError> {
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
@@ -202,7 +205,7 @@ impl Mesh {
             ));
         }
         let (volume, centroid, unit_inertia) = solid_properties(&vertices, &triangles);
-        if !(volume > 0.0) {
+        if volume.is_nan() || volume <= 0.0 {
             return Err(MeshError::new(
                 format!("encloses no volume ({volume:.3e} m³): its triangles face inwards or it is flat"),
                 "export the solid with outward-facing triangles",
@@ -230,7 +233,7 @@ impl Mesh {
         Aabb { min, max }
     }
 
-    /// The mesh as a parry triangle mesh (single precision, part frame), for proximity queries
+    /// The mesh as a parry triangle mesh (single precision, millimetres, part frame), for proximity queries
     /// and shape casting; `None` if parry rejects it.
     pub fn collider(&self) -> Option<&parry3d::shape::TriMesh> {
         self.collider
@@ -238,32 +241,50 @@ impl Mesh {
                 let v = self
                     .vertices
                     .iter()
-                    .map(|p| parry3d::math::Vector::new(p.x as f32, p.y as f32, p.z as f32))
+                    .map(|p| super::to_vector(&p.coords))
                     .collect();
                 parry3d::shape::TriMesh::new(v, self.triangles.clone()).ok()
             })
             .as_ref()
     }
 
-    /// A copy moved inwards along the vertex normals by `depth` metres: the sweeps use it so that
+    /// A copy whose every face is moved inwards by `depth` metres: the sweeps use it so that
     /// surfaces that touch by design (a peg in a hole of the same size) do not count as hits,
     /// while interference deeper than `depth` still does.
+    ///
+    /// Each vertex moves by the offset that puts it `depth` behind every distinct plane of its
+    /// faces (least squares over their normals), so edges and corners recede from all their
+    /// faces alike; an averaged vertex normal would barely move a rim whose big face dominates.
     pub fn eroded(&self, depth: f64) -> Option<parry3d::shape::TriMesh> {
-        let mut normals = vec![Vector3::zeros(); self.vertices.len()];
+        let mut planes: Vec<Vec<Vector3<f64>>> = vec![Vec::new(); self.vertices.len()];
         for t in &self.triangles {
             let [a, b, c] = t.map(|i| self.vertices[i as usize]);
-            let n = (b - a).cross(&(c - a));
+            let Some(n) = (b - a).cross(&(c - a)).try_normalize(1e-30) else {
+                continue;
+            };
             for &i in t {
-                normals[i as usize] += n;
+                let list = &mut planes[i as usize];
+                if !list.iter().any(|m| m.dot(&n) > 0.985) {
+                    list.push(n);
+                }
             }
         }
         let v = self
             .vertices
             .iter()
-            .zip(&normals)
-            .map(|(p, n)| {
-                let q = p - n.try_normalize(1e-30).unwrap_or_else(Vector3::zeros) * depth;
-                parry3d::math::Vector::new(q.x as f32, q.y as f32, q.z as f32)
+            .zip(&planes)
+            .map(|(p, normals)| {
+                let a: Matrix3<f64> = normals.iter().map(|n| n * n.transpose()).sum();
+                let b: Vector3<f64> = normals.iter().sum::<Vector3<f64>>() * depth;
+                let mut offset = a
+                    .svd(true, true)
+                    .solve(&b, 1e-9)
+                    .unwrap_or_else(|_| Vector3::zeros());
+                // Sharp spikes would shoot far; keep every vertex within a few depths.
+                if offset.norm() > 3.0 * depth {
+                    offset *= 3.0 * depth / offset.norm();
+                }
+                super::to_vector(&(p - offset).coords)
             })
             .collect();
         parry3d::shape::TriMesh::new(v, self.triangles.clone()).ok()

@@ -18,7 +18,7 @@ use crate::model::{Aabb, Assembly, ContactMethod, Shape};
 pub use contacts::{contacts_bbox, world_aabb};
 pub use mass::{mass_properties, MassProperties};
 pub use mesh::{load_mesh, Mesh, MeshError, MAX_DEFECT_SHARE};
-pub use proximity::{collider, contacts_exact};
+pub use proximity::{collider, contacts_exact, to_pose, to_vector, Collider, PARRY_SCALE};
 
 /// Everything derived from one assembly.
 #[derive(Debug, Clone)]

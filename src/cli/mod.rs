@@ -1,5 +1,6 @@
 //! The command line: `flexasm <command>`.
 
+mod check;
 mod run;
 
 use std::io::Write;
@@ -96,6 +97,8 @@ enum Command {
         #[arg(short, long, value_enum, default_value_t = TableArg::Table)]
         format: TableArg,
     },
+    /// Plan an assembly and sweep every insertion along its axis (feasibility report).
+    Check(check::CheckArgs),
     /// Draw each snapshot's connection graph as DOT and SVG (parents → children).
     Graph {
         /// A document or graph to import first (omit with --store to draw a stored assembly).
@@ -380,6 +383,7 @@ fn execute(cli: Cli) -> Result<i32> {
             }
         }
         Command::Run(args) => run::run(&kb, args),
+        Command::Check(args) => check::run(&kb, args),
         Command::Ontology { format, output } => {
             let bytes = match ExportFormat::from(format) {
                 ExportFormat::RdfXml => ontology::ASSEMBLY_BASE_OWL.as_bytes().to_vec(),

@@ -57,7 +57,9 @@ fn expand(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
             .collect();
         entries.sort();
         for p in entries {
-            if p.is_dir() {
+            if import::o2ac::is_assembly_dir(&p) {
+                out.push(p);
+            } else if p.is_dir() {
                 walk(&p, out)?;
             } else if import::input_kind(&p).is_ok() {
                 out.push(p);
@@ -67,7 +69,7 @@ fn expand(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
     }
     let mut out = Vec::new();
     for i in inputs {
-        if i.is_dir() {
+        if i.is_dir() && !import::o2ac::is_assembly_dir(i) {
             walk(i, &mut out)?;
         } else {
             out.push(i.clone());
@@ -87,8 +89,20 @@ struct Done {
 /// import → plan → interpret (with the experts' checks) → dispatch on the symbolic backend →
 /// validate → export.
 fn process(kb: &KnowledgeBase, input: &Path, args: &RunArgs) -> Result<Done> {
-    let imported = import::import_path(kb, input, false)?;
-    let graph = kb.resolve_assembly(&imported.graph)?;
+    let graph = if import::input_kind(input)? == import::InputKind::Document {
+        let (report, graph) = super::check::feasibility(kb, input, None, false)?;
+        if !report.feasible() {
+            return Err(Error::Usage(format!(
+                "{}: the plan is not feasible:\n{}",
+                input.display(),
+                super::check::render(&report)
+            )));
+        }
+        graph
+    } else {
+        let imported = import::import_path(kb, input, false)?;
+        kb.resolve_assembly(&imported.graph)?
+    };
     let (seq, violations) = super::interpret_checked(kb, &graph, args.arms)?;
     if let Some(v) = violations.first() {
         return Err(Error::Usage(format!(

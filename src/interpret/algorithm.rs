@@ -328,8 +328,10 @@ impl<'a> State<'a> {
         if let Some(l) = l {
             self.release_previous(i, a, l);
         }
-        let (acting, support) = self.identify_arms(a, &x, &y)?;
         if !skip {
+            // A skipped action (pre-satisfied, or an undo redone at once) takes no part, so it
+            // needs no free arm.
+            let (acting, support) = self.identify_arms(a, &x, &y)?;
             let mut skill = None;
             if a.multi {
                 // Multi-contact actions have no skill yet: a placeholder row, and the common

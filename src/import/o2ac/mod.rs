@@ -112,6 +112,11 @@ struct Mating {
     child: Frame,
     offset: Isometry3<f64>,
     inside: Option<bool>,
+    /// The relation's parent part, when it is not the placing frame's.
+    relation_parent: Option<usize>,
+    /// The mating file's own offset, when the sidecar corrects it: the parent's surface moves
+    /// with the correction, so the relation keeps the file's offset between the surfaces.
+    original: Option<Isometry3<f64>>,
 }
 
 struct Builder<'a> {
@@ -123,6 +128,23 @@ struct Builder<'a> {
 }
 
 impl Builder<'_> {
+    /// A part already in the assembly, by name.
+    fn known_part(&mut self, name: &str, place: &str) -> Option<usize> {
+        let found = self.by_name.get(name).copied();
+        if found.is_none() {
+            let known: Vec<&str> = self.parts.iter().map(|(n, _)| n.as_str()).collect();
+            self.problems.push(Problem::new(
+                place,
+                format!("no part `{name}` in the assembly"),
+                format!(
+                    "name a part of the tree or of `parts`: {}",
+                    known.join(", ")
+                ),
+            ));
+        }
+        found
+    }
+
     fn part_named(&mut self, name: &str, place: &str) -> Option<usize> {
         if let Some(&i) = self.by_name.get(name) {
             return Some(i);
@@ -232,10 +254,44 @@ fn build(dir: &Path, side: &Sidecar, source: &Path) -> Result<(Document, PathBuf
     };
     let mut matings = Vec::new();
     for m in &raw {
-        let (parent, child) = (b.frame(&m.parent, &m.place), b.frame(&m.child, &m.place));
         let over = side.relations.get(&m.child).cloned().unwrap_or_default();
+        let place = format!("relations.{}", m.child);
+        let parent = b.frame(&m.parent, &m.place);
+        let child = b.frame(&m.child, &m.place);
+        let relation_parent = over
+            .parent_part
+            .as_ref()
+            .and_then(|p| b.known_part(p, &format!("{place}.parent_part")));
+        let corrected = over.rpy.is_some() || over.xyz.is_some() || over.parent_part.is_some();
+        if corrected && over.reason.as_deref().is_none_or(|r| r.trim().is_empty()) {
+            b.problems.push(Problem::new(
+                format!("{place}.reason"),
+                "corrects the mating file's offset without saying why",
+                "add `reason:` with the evidence (e.g. the interference the check found)",
+            ));
+        }
+        let offset = if corrected {
+            let (tr, rot) = (
+                m.offset.translation.vector,
+                m.offset.rotation.euler_angles(),
+            );
+            let xyz = match &over.xyz {
+                Some(v) => numbers(v, &format!("{place}.xyz"), &mut b.problems),
+                None => tr.into(),
+            };
+            let rpy = match &over.rpy {
+                Some(v) => numbers(v, &format!("{place}.rpy"), &mut b.problems),
+                None => [rot.0, rot.1, rot.2],
+            };
+            xyzrpy(xyz, rpy)
+        } else {
+            m.offset
+        };
         if let (Some(parent), Some(child)) = (parent, child) {
-            matings.push(tree_mating(m, parent, child, over));
+            let mut mating = tree_mating(m, parent, child, offset, over);
+            mating.relation_parent = relation_parent;
+            mating.original = corrected.then_some(m.offset);
+            matings.push(mating);
         }
     }
     for key in side.relations.keys() {
@@ -276,6 +332,10 @@ fn build(dir: &Path, side: &Sidecar, source: &Path) -> Result<(Document, PathBuf
         let child = b.frame(&m.child, &format!("{place}.child"));
         let rpy = numbers(&m.rpy, &format!("{place}.rpy"), &mut b.problems);
         let xyz = numbers(&m.xyz, &format!("{place}.xyz"), &mut b.problems);
+        let relation_parent = m
+            .parent_part
+            .as_ref()
+            .and_then(|p| b.known_part(p, &format!("{place}.parent_part")));
         if let (Some(parent), Some(child)) = (parent, child) {
             matings.push(Mating {
                 place,
@@ -285,6 +345,8 @@ fn build(dir: &Path, side: &Sidecar, source: &Path) -> Result<(Document, PathBuf
                 child,
                 offset: xyzrpy(xyz, rpy),
                 inside: m.inside,
+                relation_parent,
+                original: None,
             });
         }
     }
@@ -303,6 +365,7 @@ fn tree_mating(
     m: &RawMating,
     parent: Frame,
     child: Frame,
+    offset: Isometry3<f64>,
     over: sidecar::RelationOverride,
 ) -> Mating {
     Mating {
@@ -311,8 +374,10 @@ fn tree_mating(
         kind: over.kind.unwrap_or_else(|| "insert".into()),
         parent,
         child,
-        offset: m.offset,
+        offset,
         inside: None,
+        relation_parent: None,
+        original: None,
     }
 }
 
@@ -512,16 +577,27 @@ fn to_document(
             // the hole, tip frames out of the tip, and mating flips one onto the other).
             let axis_parent = (m.parent.pose * m.offset).rotation * Vector3::x();
             let axis_child = m.child.pose.rotation * Vector3::x();
+            let shift = m
+                .original
+                .map_or(Isometry3::identity(), |o| m.offset * o.inverse());
+            let mut parent_point = Point3::from((m.parent.pose * shift).translation.vector);
+            let mut parent_normal = -axis_parent;
+            let mut parent = m.parent.part;
+            if let Some(q) = m.relation_parent {
+                // Express the placing frame's surface in the relation parent's frame.
+                let id = Isometry3::identity();
+                let to_q = poses[q].unwrap_or(id).inverse() * poses[parent].unwrap_or(id);
+                parent_point = to_q * parent_point;
+                parent_normal = to_q.rotation * parent_normal;
+                parent = q;
+            }
             RelationDoc {
                 name,
                 kind: m.kind.clone(),
                 child: b.parts[m.child.part].0.clone(),
-                parent: b.parts[m.parent.part].0.clone(),
+                parent: b.parts[parent].0.clone(),
                 child_surface: surface(Point3::from(m.child.pose.translation.vector), axis_child),
-                parent_surface: surface(
-                    Point3::from(m.parent.pose.translation.vector),
-                    -axis_parent,
-                ),
+                parent_surface: surface(parent_point, parent_normal),
                 distance: None,
                 inside: m.inside,
             }

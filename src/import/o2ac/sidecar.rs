@@ -67,6 +67,19 @@ pub struct RelationOverride {
     /// Relation name, with the thesis's suffixes if any (`_PRESAT`, `_NS`).
     #[serde(default)]
     pub name: Option<String>,
+    /// The part the relation is made with, when it is not the part of the placing frame (a
+    /// nut placed on a washer but screwed onto a pin); needs `reason`.
+    #[serde(default)]
+    pub parent_part: Option<String>,
+    /// A corrected roll, pitch, yaw of the child frame (replaces the tree's); needs `reason`.
+    #[serde(default)]
+    pub rpy: Option<[Number; 3]>,
+    /// A corrected translation of the child frame, metres (replaces the tree's); needs `reason`.
+    #[serde(default)]
+    pub xyz: Option<[Number; 3]>,
+    /// Why the tree's offset is corrected (kept for the reader; the importer checks it is given).
+    #[serde(default)]
+    pub reason: Option<String>,
 }
 
 /// A part the tree omits.
@@ -104,8 +117,12 @@ pub struct SidecarMating {
     /// Relation kind.
     #[serde(rename = "type")]
     pub kind: String,
-    /// Parent frame.
+    /// Parent frame: places the child.
     pub parent: String,
+    /// The part the relation is made with, if not the parent frame's part (a screw placed at
+    /// a panel's hole that threads into the base plate).
+    #[serde(default)]
+    pub parent_part: Option<String>,
     /// Child frame.
     pub child: String,
     /// Roll, pitch, yaw of the child frame in the parent frame.
