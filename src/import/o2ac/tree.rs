@@ -29,36 +29,41 @@ pub fn read_matings(path: &Path) -> Result<Vec<RawMating>> {
         .file_name()
         .map(|f| f.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let mut reader = csv::ReaderBuilder::new()
-        .comment(Some(b'#'))
-        .trim(csv::Trim::All)
-        .flexible(true)
-        .has_headers(true)
-        .from_path(path)
-        .map_err(|e| Error::Io {
-            path: path.to_path_buf(),
-            source: std::io::Error::other(e.to_string()),
-        })?;
+    let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+        path: path.to_path_buf(),
+        source: e,
+    })?;
     let mut out = Vec::new();
     let mut problems = Vec::new();
-    for record in reader.records() {
-        let record = match record {
-            Ok(r) => r,
-            Err(e) => {
-                let line = e.position().map(|p| p.line()).unwrap_or(0);
+    let mut header_seen = false;
+    // Line by line, so that places name the physical line (comments and blanks included).
+    for (k, line) in text.lines().enumerate() {
+        let trimmed = line.trim();
+        if trimmed.is_empty() || trimmed.starts_with('#') {
+            continue;
+        }
+        if !header_seen {
+            header_seen = true;
+            continue;
+        }
+        let place = format!("{file_name}:{}", k + 1);
+        let mut reader = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .trim(csv::Trim::All)
+            .flexible(true)
+            .from_reader(line.as_bytes());
+        let record = match reader.records().next() {
+            Some(Ok(r)) => r,
+            Some(Err(e)) => {
                 problems.push(Problem::new(
-                    format!("{file_name}:{line}"),
+                    &place,
                     e.to_string(),
                     "write one mating per line: parent_frame, child_frame, roll, pitch, yaw, x, y, z, notes",
                 ));
                 continue;
             }
+            None => continue,
         };
-        let line = record.position().map(|p| p.line()).unwrap_or(0);
-        let place = format!("{file_name}:{line}");
-        if record.iter().all(|c| c.is_empty()) {
-            continue;
-        }
         if record.len() < 8 {
             problems.push(Problem::new(
                 &place,
@@ -70,13 +75,13 @@ pub fn read_matings(path: &Path) -> Result<Vec<RawMating>> {
         let mut v = [0.0; 6];
         let columns = ["roll", "pitch", "yaw", "x", "y", "z"];
         let mut ok = true;
-        for k in 0..6 {
-            match expr::eval(&record[k + 2]) {
-                Ok(x) => v[k] = x,
+        for c in 0..6 {
+            match expr::eval(&record[c + 2]) {
+                Ok(x) => v[c] = x,
                 Err(e) => {
                     ok = false;
                     problems.push(Problem::new(
-                        format!("{place} ({})", columns[k]),
+                        format!("{place} ({})", columns[c]),
                         e,
                         "write a number or an expression of numbers, `pi`, + - * / and parentheses",
                     ));

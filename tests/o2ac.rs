@@ -1,0 +1,151 @@
+//! The o2ac importer's errors: every malformed mating file, metadata or sidecar is refused
+//! with the file and the place named, and the store is unchanged.
+
+use std::path::{Path, PathBuf};
+
+use flexasm::import;
+use flexasm::KnowledgeBase;
+
+/// A copy of our own o2ac-format fixture with `frames_to_mate.csv` replaced.
+fn board(name: &str, mating: &str) -> PathBuf {
+    let src = Path::new("fixtures/o2ac/peg_board");
+    let d = std::env::temp_dir().join(format!("flexasm-o2ac-{}-{name}", std::process::id()));
+    for sub in ["meshes", "object_metadata"] {
+        std::fs::create_dir_all(d.join(sub)).unwrap();
+        for e in std::fs::read_dir(src.join(sub)).unwrap() {
+            let p = e.unwrap().path();
+            std::fs::copy(&p, d.join(sub).join(p.file_name().unwrap())).unwrap();
+        }
+    }
+    std::fs::copy(src.join("parts_list.yaml"), d.join("parts_list.yaml")).unwrap();
+    std::fs::write(d.join("frames_to_mate.csv"), mating).unwrap();
+    d
+}
+
+const HEADER: &str = "parent_frame, child_frame, roll, pitch, yaw, x, y, z, notes\n";
+
+fn refused(path: &Path, expect: &[&str]) {
+    let kb = KnowledgeBase::new().unwrap();
+    let before = kb.len().unwrap();
+    let e = import::import_path(&kb, path, false)
+        .unwrap_err()
+        .to_string();
+    for x in expect {
+        assert!(e.contains(x), "{}: `{x}` not in: {e}", path.display());
+    }
+    assert_eq!(kb.len().unwrap(), before, "store changed");
+}
+
+#[test]
+fn malformed_mating_files_are_refused_with_line_numbers() {
+    let ok = "part_01_hole_top, part_02_inserted, 0, 0, 0, 0, 0, 0, x\n";
+    let cases: Vec<(&str, String, Vec<&str>)> = vec![
+        (
+            "expr",
+            format!("{HEADER}# c\n\npart_01_hole_top, part_02_inserted, pi/, 0, 0, 0, 0, 0, x\n"),
+            vec!["frames_to_mate.csv:4 (roll)", "found the end"],
+        ),
+        (
+            "name",
+            format!("{HEADER}part_01_hole_top, part_02_inserted, tau, 0, 0, 0, 0, 0, x\n"),
+            vec!["unknown name"],
+        ),
+        (
+            "cells",
+            format!("{HEADER}part_01_hole_top, part_02_inserted, 0, 0\n"),
+            vec!["frames_to_mate.csv:2", "not at least 8"],
+        ),
+        (
+            "subframe",
+            format!("{HEADER}part_01_hole_bottom, part_02_inserted, 0, 0, 0, 0, 0, 0, x\n"),
+            vec!["no subframe `hole_bottom`", "hole_top"],
+        ),
+        (
+            "id",
+            format!("{HEADER}part_09_hole_top, part_02_inserted, 0, 0, 0, 0, 0, 0, x\n"),
+            vec!["no part with id 9"],
+        ),
+        (
+            "frame",
+            format!("{HEADER}hole_top, part_02_inserted, 0, 0, 0, 0, 0, 0, x\n"),
+            vec!["neither `part_<id>_<subframe>`"],
+        ),
+        (
+            "empty",
+            HEADER.to_string(),
+            vec!["has no matings", "sidecar"],
+        ),
+        (
+            "forest",
+            format!("{HEADER}{ok}part_03_bottom, part_03_bottom, 0, 0, 0, 0, 0, 0, x\n"),
+            vec!["not connected"],
+        ),
+        (
+            "disagree",
+            format!("{HEADER}{ok}part_01_hole_top, part_02_inserted, 0, 0, 0, 0.01, 0, 0, x\n"),
+            vec!["away from where its other mating puts it"],
+        ),
+    ];
+    for (name, text, expect) in &cases {
+        refused(&board(name, text), expect);
+    }
+}
+
+#[test]
+fn sidecar_problems_are_refused() {
+    let d = board(
+        "sidecar",
+        &format!("{HEADER}part_01_hole_top, part_02_inserted, 0, 0, 0, 0, 0, 0, x\n"),
+    );
+    let write = |name: &str, body: &str| {
+        let f = d.join(name);
+        let text = format!(
+            "flexasm: o2ac-sidecar/1\no2ac_database: ..\no2ac_assembly: {}\nname: s\n{body}",
+            d.file_name().unwrap().to_string_lossy()
+        );
+        std::fs::write(&f, text).unwrap();
+        f
+    };
+    refused(
+        &write(
+            "reason.yaml",
+            "relations:\n  part_02_inserted: {xyz: [0.001, 0, 0]}\n",
+        ),
+        &["relations.part_02_inserted.reason", "without saying why"],
+    );
+    refused(
+        &write("unknown.yaml", "parts:\n  - name: washer:1\n"),
+        &["parts[0].name", "no part `washer`"],
+    );
+    refused(
+        &write("key.yaml", "relations:\n  part_07_x: {type: rigid}\n"),
+        &["relations.part_07_x", "no mating"],
+    );
+    refused(
+        &write("field.yaml", "colour: red\n"),
+        &["unknown field `colour`"],
+    );
+    std::env::remove_var("FLEXASM_O2AC_DIR");
+    let f = d.join("missing.yaml");
+    std::fs::write(
+        &f,
+        "flexasm: o2ac-sidecar/1\no2ac_assembly: nowhere\nname: s\n",
+    )
+    .unwrap();
+    refused(&f, &["not an o2ac assembly folder", "FLEXASM_O2AC_DIR"]);
+    // A part placed by `at` and by a mating that disagree is refused.
+    refused(
+        &write(
+            "disagree.yaml",
+            "parts:\n  - name: cap:2\n    at: {frame: \"peg:1/top\", xyz: [\"-0.005\", 0, 0], rpy: [0, \"pi/2\", 0]}\nmatings:\n  - {type: mate, parent: \"peg:1/top\", child: \"cap:2/origin\", xyz: [\"-0.005\", 0, 0]}\n",
+        ),
+        &["matings[0]", "90.00°"],
+    );
+    // A well-formed sidecar adds a part placed relative to a frame.
+    let f = write(
+        "good.yaml",
+        "parts:\n  - name: cap:2\n    at: {frame: \"peg:1/top\", xyz: [\"-0.005\", 0, 0]}\nmatings:\n  - {type: mate, parent: \"peg:1/top\", child: \"cap:2/origin\", xyz: [\"-0.005\", 0, 0]}\n",
+    );
+    let loaded = import::load_document(&f).unwrap();
+    assert_eq!(loaded.assembly.parts.len(), 3);
+}
