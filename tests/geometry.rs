@@ -260,12 +260,11 @@ fn mesh_mass_properties_match_analytic_values() {
         m * (a * a + c * c) / 12.0,
         m * (a * a + b * b) / 12.0,
     ];
-    for k in 0..3 {
+    for (k, e) in expect.iter().enumerate() {
         assert!(
-            (p.inertia[k] - expect[k]).abs() < 1e-9,
-            "I{k}: {} vs {}",
-            p.inertia[k],
-            expect[k]
+            (p.inertia[k] - e).abs() < 1e-9,
+            "I{k}: {} vs {e}",
+            p.inertia[k]
         );
         assert!(p.inertia[3 + k].abs() < 1e-9);
     }
