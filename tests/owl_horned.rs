@@ -735,7 +735,10 @@ fn o2ac_assemblies_export_standalone_cleanly() {
     let schema = schema();
     // Our own o2ac-format fixture always; the WRS 2020 unit with its sidecar when the o2ac data
     // is beside the repository (or at $FLEXASM_O2AC_DIR).
-    println!("{}", check_standalone_export(&repo("fixtures/o2ac/peg_board"), &schema));
+    println!(
+        "{}",
+        check_standalone_export(&repo("fixtures/o2ac/peg_board"), &schema)
+    );
     let db = std::env::var_os("FLEXASM_O2AC_DIR")
         .map(PathBuf::from)
         .unwrap_or_else(|| repo("../shared/data/o2ac"));
@@ -743,7 +746,10 @@ fn o2ac_assemblies_export_standalone_cleanly() {
         println!("skipped WRS 2020: no o2ac data at {}", db.display());
         return;
     }
-    println!("{}", check_standalone_export(&repo("fixtures/o2ac/wrs2020.yaml"), &schema));
+    println!(
+        "{}",
+        check_standalone_export(&repo("fixtures/o2ac/wrs2020.yaml"), &schema)
+    );
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -134,6 +134,35 @@ impl Report {
     }
 }
 
+/// The plan's actions in another order: the children named in `order` come in that order, and
+/// every other action stays right after the named action it followed in the plan (screws stay
+/// with the part they fasten). Used to check an order written by hand, e.g. the one a team's
+/// robots used.
+pub fn reorder(actions: &[Action], order: &[String]) -> Vec<Action> {
+    let rank: HashMap<&str, usize> = order
+        .iter()
+        .enumerate()
+        .map(|(k, n)| (n.as_str(), k))
+        .collect();
+    let mut current = 0;
+    let mut keyed: Vec<(usize, usize, &Action)> = Vec::new();
+    for (i, a) in actions.iter().enumerate() {
+        if let Some(&r) = rank.get(a.child.as_str()) {
+            current = r;
+        }
+        keyed.push((current, i, a));
+    }
+    keyed.sort_by_key(|(r, i, _)| (*r, *i));
+    keyed
+        .into_iter()
+        .enumerate()
+        .map(|(k, (_, _, a))| Action {
+            index: k + 1,
+            ..a.clone()
+        })
+        .collect()
+}
+
 /// Checks every action of `actions` (a plan of `asm`); `clearance` in metres.
 pub fn check_plan(asm: &Assembly, actions: &[Action], clearance: f64) -> Report {
     let shapes = Shapes::new(asm, clearance);
