@@ -9,10 +9,11 @@
 //! | stage | module | what it does |
 //! |---|---|---|
 //! | ontology | [`ontology`], [`vocab`] | the `assembly_base.owl` schema and its terms |
-//! | import | [`import`] | documents (JSON/YAML) and graphs (OWL/Turtle) in, every rule checked |
+//! | import | [`import`] | documents (JSON/YAML), o2ac folders and sidecars, graphs (OWL/Turtle) in, every rule checked |
 //! | model | [`model`] | the resolved assembly, SI units, names resolved |
-//! | analyze | [`analyze`], [`lint`] | geometry: transforms, offsets, bounding boxes, contacts, mass; the modelling rules |
+//! | analyze | [`analyze`], [`lint`] | geometry: meshes, transforms, offsets, bounding boxes, exact contacts, mass; the modelling rules |
 //! | plan | [`plan`] | the thesis's plan algorithms over SPARQL; plans written back |
+//! | check | [`check`] | insertion feasibility: each action swept along its axis (mesh shape casting) |
 //! | store | [`store`] | the embedded oxigraph store, one named graph per assembly |
 //! | export | [`export`] | RDF/XML or Turtle of one assembly, deterministic |
 //! | interpret | [`interpret`] | the plan as dual-arm skills (Alg. 5.13–5.21), with the experts' checks |
