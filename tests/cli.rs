@@ -37,6 +37,7 @@ fn every_command_has_help() {
         "validate",
         "lint",
         "plan",
+        "check",
         "interpret",
         "graph",
         "run",
@@ -294,4 +295,37 @@ fn interpret_prints_the_skill_table_and_refuses_what_one_arm_cannot_do() {
         !o.status.success() && err.contains("action 1 (Straw:1 → Spring:1)"),
         "{err}"
     );
+}
+
+#[test]
+fn check_reports_feasibility_orders_and_refuses_graphs() {
+    let board = "fixtures/o2ac/peg_board";
+    let o = flexasm(&["check", board]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{out}{err}");
+    assert!(out.contains("peg_board: 2 actions, 0 blocked"), "{out}");
+    let o = flexasm(&["check", board, "-f", "json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON report");
+    assert_eq!(v["actions"][0]["verdict"]["verdict"], "free");
+    // The cap before the peg it sits on: the planner's order reversed is still swept.
+    let o = flexasm(&["check", board, "--order", "cap:1,peg:1"]);
+    let (out, _) = text(&o);
+    assert!(
+        out.lines().nth(2).is_some_and(|l| l.contains("cap:1")),
+        "{out}"
+    );
+    let o = flexasm(&["check", board, "--order", "lid:1"]);
+    assert!(!o.status.success());
+    assert!(text(&o).1.contains("no part `lid:1`"));
+    let o = flexasm(&["check", board, "--clearance=-1"]);
+    assert!(text(&o).1.contains("--clearance"));
+    let o = flexasm(&["check", board, "--compare-contacts"]);
+    assert!(text(&o).0.contains("only bounding-box"), "{}", text(&o).0);
+    let d = tmp("check-owl");
+    let owl = d.join("board.owl");
+    let o = flexasm(&["export", board, "-o", owl.to_str().unwrap()]);
+    assert!(o.status.success());
+    let o = flexasm(&["check", owl.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(text(&o).1.contains("needs the meshes"));
 }

@@ -100,6 +100,13 @@ fn feasibility_in_order(
     replace: bool,
     order: &[String],
 ) -> Result<(Report, NamedNode)> {
+    if import::input_kind(input)? != import::InputKind::Document {
+        return Err(Error::Usage(format!(
+            "{}: the feasibility check needs the meshes, which an exported graph does not hold; \
+             give the assembly document, sidecar or o2ac folder it was made from",
+            input.display()
+        )));
+    }
     let loaded = import::load_document(input)?;
     let summary = kb.insert_assembly(&loaded.assembly, &loaded.analysis, replace)?;
     let graph = kb.resolve_assembly(&summary.graph)?;
