@@ -37,6 +37,8 @@ pub const REPLACED: &str = "L010";
 pub const BLOCKED_CHANGE: &str = "L011";
 /// L012: every part and relation is used by some snapshot.
 pub const UNUSED: &str = "L012";
+/// L013: a mesh is a closed surface; a few defective edges are tolerated but reported.
+pub const MESH_DEFECTS: &str = "L013";
 
 /// How serious a finding is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -107,6 +109,29 @@ pub fn lint(asm: &Assembly, analysis: &Analysis) -> Vec<Finding> {
                 fix: "use a rigid or rotational joint, or constraints (mate, insert, flush …)"
                     .into(),
             });
+        }
+    }
+    // L013: meshes with tolerated defects (more than 1 % are refused on import).
+    for p in &asm.parts {
+        if let Some(crate::model::Shape::Mesh { path, mesh, .. }) = &p.shape {
+            if mesh.defective_edges > 0 {
+                out.push(Finding {
+                    code: MESH_DEFECTS,
+                    severity: Severity::Warning,
+                    snapshot: None,
+                    involved: vec![p.name.clone()],
+                    message: format!(
+                        "mesh {path} has {} of {} edges open or shared by more than two \
+                         triangles: its volume, centre of mass and inertia are approximate, and \
+                         contacts and sweeps may miss a gap",
+                        mesh.defective_edges,
+                        mesh.triangles.len() * 3 / 2
+                    ),
+                    fix: "repair the mesh (close holes, remove duplicate faces), or give `mass`, \
+                          `center_of_mass` and `inertia`"
+                        .into(),
+                });
+            }
         }
     }
     // L012: unused parts and relations.

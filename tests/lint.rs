@@ -31,7 +31,7 @@ const ERROR_RULES: [&str; 4] = [
 #[test]
 fn every_rule_has_a_failing_fixture() {
     let codes: Vec<String> = lint_fixtures().into_iter().map(|(c, _)| c).collect();
-    for n in 1..=12 {
+    for n in 1..=13 {
         let code = format!("L{n:03}");
         assert!(
             codes.contains(&code),
