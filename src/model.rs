@@ -108,6 +108,8 @@ pub enum Shape {
     Mesh {
         /// Path as written in the document.
         path: String,
+        /// The file it was read from (the document's folder joined with `path`).
+        file: std::path::PathBuf,
         /// Metres per mesh unit.
         scale: f64,
         /// Placement of the mesh coordinates in the part frame.

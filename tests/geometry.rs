@@ -237,6 +237,7 @@ fn mesh_shape(tris: &[Tri], name: &str) -> Shape {
     let mesh: std::sync::Arc<Mesh> = load_mesh(&f, 1.0, &Isometry3::identity()).unwrap();
     Shape::Mesh {
         path: name.into(),
+        file: f.clone(),
         scale: 1.0,
         pose: Isometry3::identity(),
         mesh,

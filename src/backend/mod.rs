@@ -7,7 +7,9 @@
 //! measured, a failure says why — and [`SymbolicBackend`] implements it exactly, so the whole
 //! loop runs without physics.
 
+pub mod scene;
 mod symbolic;
+pub mod workcell;
 
 use std::collections::{BTreeMap, BTreeSet};
 

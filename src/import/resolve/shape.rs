@@ -66,9 +66,10 @@ impl Resolver {
         }
         let scale = m.unit.scale();
         let key = format!("{}|{scale}|{pose:?}", m.path);
+        let file = self.base.join(&m.path);
         let mesh = match self.meshes.get(&key) {
             Some(mesh) => mesh.clone(),
-            None => match load_mesh(&self.base.join(&m.path), scale, &pose) {
+            None => match load_mesh(&file, scale, &pose) {
                 Ok(mesh) => {
                     self.meshes.insert(key, mesh.clone());
                     mesh
@@ -81,6 +82,7 @@ impl Resolver {
         };
         Some(Shape::Mesh {
             path: m.path.clone(),
+            file,
             scale,
             pose,
             mesh,
