@@ -458,3 +458,65 @@ fn wrs2020_with_its_sidecar_is_feasible() {
         .iter()
         .any(|a| a.child == "belt:1" && matches!(a.verdict, Verdict::Skipped { .. })));
 }
+
+#[test]
+fn a_washer_under_a_bolt_head_is_feasible_only_as_a_subassembly() {
+    // Base plate 60 × 60 × 10 mm with a 4.4 mm hole; a bolt (4 mm shank 11 mm long, 12 mm
+    // head 4 mm high) through it from above; a 1 mm washer under the head. The plan puts the
+    // bolt in, then the washer on it from the shank's tip: the base is in the way.
+    let d = dir("washer");
+    std::fs::write(
+        d.join("base.stl"),
+        binary_stl("", &plate_with_hole(60.0, 4.4, 10.0)),
+    )
+    .unwrap();
+    let mut bolt = cuboid([-2.0, -2.0, 0.0], [2.0, 2.0, 11.0]);
+    bolt.extend(cuboid([-6.0, -6.0, 11.0], [6.0, 6.0, 15.0]));
+    std::fs::write(d.join("bolt.stl"), binary_stl("", &bolt)).unwrap();
+    let mut washer = plate_with_hole(12.0, 4.4, 1.0);
+    for t in &mut washer {
+        for p in t.iter_mut() {
+            p[0] -= 6.0;
+            p[1] -= 6.0;
+            p[2] += 10.0;
+        }
+    }
+    std::fs::write(d.join("washer.stl"), binary_stl("", &washer)).unwrap();
+    let mesh = |f: &str| serde_json::json!({"mesh": {"path": f, "unit": "mm"}});
+    let doc = serde_json::json!({
+        "flexasm": "assembly/1", "name": "washer", "length_unit": "mm",
+        "parts": [
+            {"name": "base:1", "grounded": true, "pose": {}, "shape": mesh("base.stl")},
+            {"name": "bolt:1", "pose": {"position": [30, 30, 0]}, "shape": mesh("bolt.stl")},
+            {"name": "washer:1", "pose": {"position": [30, 30, 0]}, "shape": mesh("washer.stl")}
+        ],
+        "relations": [
+            {"name": "Insert:1", "type": "insert", "child": "bolt:1", "parent": "base:1",
+             "child_surface": {"point": [0, 0, 0], "normal": [0, 0, -1]},
+             "parent_surface": {"point": [30, 30, 10], "normal": [0, 0, 1]}},
+            {"name": "Insert:2", "type": "insert", "child": "washer:1", "parent": "bolt:1",
+             "child_surface": {"point": [0, 0, 11], "normal": [0, 0, 1]},
+             "parent_surface": {"point": [0, 0, 11], "normal": [0, 0, -1]}}
+        ]
+    });
+    let f = d.join("washer.json");
+    std::fs::write(&f, doc.to_string()).unwrap();
+    let report = check(&f);
+    assert_eq!(
+        report.actions[0].verdict,
+        Verdict::Free,
+        "{:?}",
+        report.actions
+    );
+    match &report.actions[1].verdict {
+        Verdict::Blocked { by, remedy, .. } => {
+            assert_eq!(by, "base:1");
+            let r = remedy.as_deref().unwrap_or("");
+            assert!(
+                r.contains("subassembly") && r.contains("put washer:1 on bolt:1"),
+                "{r}"
+            );
+        }
+        v => panic!("the washer cannot pass the base: {v:?}"),
+    }
+}

@@ -3,13 +3,13 @@
 //! The plan is replayed on the model: parts appear as the actions place them, and each
 //! insertion is swept ([`sweep`]) along its axis from outside the parent's enlarged box to the
 //! final pose against every part already there. A blocked action names the blocking part and
-//! how far the moving part got; the report then tries the subassembly rule (Sec. 5.1.1.5: build
-//! the child with the parts the plan later puts on it, insert the whole) and a reordering
-//! (insert before the blocker), and says which of them would make it feasible.
+//! how far the moving part got; the report then tries the subassembly rule (Sec. 5.1.1.5: put the
+//! child on its parent before the parent goes in, insert both) and a reordering (insert before
+//! the blocker), and says which of them would make it feasible.
 
 mod sweep;
 
-use std::collections::{BTreeSet, HashMap};
+use std::collections::HashMap;
 
 use nalgebra::{Unit, Vector3};
 use serde::Serialize;
@@ -181,8 +181,9 @@ pub fn check_plan(asm: &Assembly, actions: &[Action], clearance: f64) -> Report 
     // Group id per placed part: parts joined by performed actions move together.
     let mut group: HashMap<usize, usize> = HashMap::new();
     let mut next_group = 0;
+    let mut inserted: HashMap<usize, Insertion> = HashMap::new();
     let mut out = Vec::new();
-    for (k, a) in actions.iter().enumerate() {
+    for a in actions {
         let (Some(&p), Some(&c)) = (index.get(a.parent.as_str()), index.get(a.child.as_str()))
         else {
             continue;
@@ -293,7 +294,7 @@ pub fn check_plan(asm: &Assembly, actions: &[Action], clearance: f64) -> Report 
                 ))
             } else {
                 remedy(
-                    &shapes, asm, actions, k, &moving, &direction, target, &obstacles, &hit,
+                    &shapes, asm, &moving, &direction, target, &obstacles, &hit, &inserted,
                 )
             };
             entry.verdict = Verdict::Blocked {
@@ -302,6 +303,9 @@ pub fn check_plan(asm: &Assembly, actions: &[Action], clearance: f64) -> Report 
                 travelled: hit.travelled,
                 remedy,
             };
+        }
+        if let [m] = moving.as_slice() {
+            inserted.insert(*m, (direction, target));
         }
         join(&mut group, c, gc, gp);
         out.push(entry);
@@ -346,47 +350,36 @@ fn group_size(group: &HashMap<usize, usize>, g: usize) -> usize {
     group.values().filter(|v| **v == g).count()
 }
 
-/// What would unblock a blocked insertion: the subassembly rule (the child together with the
-/// parts the plan later puts on it), or inserting before the blocking part.
+/// How a part went in: the direction it moved and the part it was inserted into.
+type Insertion = (Unit<Vector3<f64>>, usize);
+
+/// What would unblock a blocked insertion of `moving` onto `target`: the subassembly rule
+/// (Sec. 5.1.1.5: put the child on its parent before the parent goes in, then insert both the
+/// way the parent went), or inserting before the blocking part.
 #[allow(clippy::too_many_arguments)]
 fn remedy(
     shapes: &Shapes,
     asm: &Assembly,
-    actions: &[Action],
-    k: usize,
     moving: &[usize],
     direction: &Unit<Vector3<f64>>,
     target: usize,
     obstacles: &[usize],
     hit: &Hit,
+    inserted: &HashMap<usize, Insertion>,
 ) -> Option<String> {
-    let index: HashMap<&str, usize> = asm
-        .parts
-        .iter()
-        .enumerate()
-        .map(|(i, p)| (p.name.as_str(), i))
-        .collect();
-    // Later descendants: parts the plan puts on the moving parts after this action.
-    let mut sub: BTreeSet<usize> = moving.iter().copied().collect();
-    for a in &actions[k + 1..] {
-        if let (Some(&p), Some(&c)) = (index.get(a.parent.as_str()), index.get(a.child.as_str())) {
-            if !a.undo && sub.contains(&p) && !obstacles.contains(&c) {
-                sub.insert(c);
-            }
-        }
-    }
-    if sub.len() > moving.len() && sub.iter().all(|&m| shapes.has_shape(m)) {
-        let all: Vec<usize> = sub.iter().copied().collect();
-        let rest: Vec<usize> = obstacles
-            .iter()
-            .copied()
-            .filter(|o| !sub.contains(o))
-            .collect();
-        if shapes.sweep(&all, direction, target, &rest).hit.is_none() {
-            let names: Vec<&str> = sub.iter().map(|&i| asm.parts[i].name.as_str()).collect();
+    if let (&[c], Some((parent_direction, into))) = (moving, inserted.get(&target)) {
+        let alone = shapes.sweep(&[c], direction, target, &[target]);
+        let rest: Vec<usize> = obstacles.iter().copied().filter(|&o| o != target).collect();
+        let both = [target, c];
+        if alone.hit.is_none()
+            && shapes
+                .sweep(&both, parent_direction, *into, &rest)
+                .hit
+                .is_none()
+        {
             return Some(format!(
-                "feasible as a subassembly (Sec. 5.1.1.5): assemble {} first, then insert it",
-                names.join(" + ")
+                "feasible as a subassembly (Sec. 5.1.1.5): put {} on {} first, then insert both into {}",
+                asm.parts[c].name, asm.parts[target].name, asm.parts[*into].name
             ));
         }
     }
