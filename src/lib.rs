@@ -18,6 +18,7 @@
 //! | export | [`export`] | RDF/XML or Turtle of one assembly, deterministic |
 //! | interpret | [`interpret`] | the plan as dual-arm skills (Alg. 5.13–5.21), with the experts' checks |
 //! | dispatch | [`dispatch`], [`backend`] | skills run on a backend, pre/post-conditions checked in the store |
+//! | motion | [`kinematics`] | UR5 forward and analytic inverse kinematics, branch choice, the Sec. 7.3 transformation chain and pre-contact poses |
 //! | query | [`query`], [`graph`] | SPARQL with table/JSON/CSV/TSV output; connection graphs as DOT/SVG |
 
 pub mod analyze;
@@ -29,6 +30,7 @@ pub mod export;
 pub mod graph;
 pub mod import;
 pub mod interpret;
+pub mod kinematics;
 pub mod lint;
 pub mod model;
 pub mod ontology;
