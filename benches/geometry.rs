@@ -75,7 +75,10 @@ fn main() {
         sizes.2
     );
     println!("  plan {:.1} ms", ms(median(plan_t)));
-    println!("  feasibility check of the whole plan {:.1} ms", ms(check_m));
+    println!(
+        "  feasibility check of the whole plan {:.1} ms",
+        ms(check_m)
+    );
     println!(
         "  import + check {:.1} ms (goal < 1000 ms)",
         ms(import_m + check_m)
