@@ -268,3 +268,218 @@ fn home_configuration_forward_kinematics_by_hand() {
     assert!((f.rotation * Vector3::z() + Vector3::z()).norm() < 1e-12);
     assert!((p - expected).norm() < 1e-12, "{p}");
 }
+
+// ---- The transformation chain of Sec. 7.3, against poses computed by hand ----
+
+mod chain {
+    use super::*;
+    use flexasm::analyze::RelationGeometry;
+    use flexasm::kinematics::poses::{
+        bounding_radius, distant_pose, end_effector_of, flange_target, grasp_approach,
+        grasp_target, insert_approach, insert_target, retreat_direction, PartFrames,
+    };
+    use flexasm::model::Aabb;
+    use nalgebra::{Point3, Quaternion, Translation3};
+
+    const H: f64 = std::f64::consts::FRAC_1_SQRT_2;
+
+    fn quat(w: f64, x: f64, y: f64, z: f64) -> UnitQuaternion<f64> {
+        UnitQuaternion::new_unchecked(Quaternion::new(w, x, y, z))
+    }
+
+    fn pose(p: [f64; 3], q: UnitQuaternion<f64>) -> Isometry3<f64> {
+        Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), q)
+    }
+
+    fn aabb(half: [f64; 3]) -> Aabb {
+        Aabb {
+            min: Point3::new(-half[0], -half[1], -half[2]),
+            max: Point3::new(half[0], half[1], half[2]),
+        }
+    }
+
+    fn assert_pose(got: &Isometry3<f64>, p: [f64; 3], q: UnitQuaternion<f64>) {
+        let (dp, dr) = pose_error(got, &pose(p, q));
+        assert!(dp < 1e-12 && dr < 1e-12, "{got:?} vs {p:?} {q:?}");
+    }
+
+    /// Rz(90°) as (w, x, y, z) = (√½, 0, 0, √½).
+    fn rz90() -> UnitQuaternion<f64> {
+        quat(H, 0.0, 0.0, H)
+    }
+
+    #[test]
+    fn top_grasp_of_a_turned_part_eq_7_1() {
+        // The part frame at (0.4, 0.1, 0) turned 90° about Z; centre of mass 1 cm above the
+        // part origin; grasp 5 mm above the centre of mass, axes as the part's (approach from
+        // above). By hand: T = part · Tz(0.01) puts the COM at (0.4, 0.1, 0.01), the grasp at
+        // (0.4, 0.1, 0.015). Orientation Rz90 · T_G(identity) · F(Ry90):
+        // (√½, 0, 0, √½) ⊗ (√½, 0, √½, 0) = (½, −½, ½, ½). Its X axis is −Z: pointing down.
+        let part = PartFrames {
+            center_of_mass: Point3::new(0.0, 0.0, 0.01),
+            grasp_about_com: Isometry3::translation(0.0, 0.0, 0.005),
+            bbox_about_com: Some(aabb([0.02, 0.01, 0.01])),
+        };
+        let part_pose = pose([0.4, 0.1, 0.0], rz90());
+        let e = grasp_target(&part_pose, &part);
+        assert_pose(&e, [0.4, 0.1, 0.015], quat(0.5, -0.5, 0.5, 0.5));
+        assert!((e.rotation * Vector3::x() + Vector3::z()).norm() < 1e-15);
+
+        // The flange, 15 cm of gripper above the grasp point, is the grasp frame flipped about
+        // X: Rz90 ⊗ Rx180 = (√½, 0, 0, √½) ⊗ (0, 1, 0, 0) = (0, √½, √½, 0), at z = 0.165.
+        // Its X (the gripper's opening direction) is the grasp X turned by Rz90: world +Y.
+        let flange = flange_target(&e, 0.15);
+        assert_pose(&flange, [0.4, 0.1, 0.165], quat(0.0, H, H, 0.0));
+        assert!((flange.rotation * Vector3::x() - Vector3::y()).norm() < 1e-15);
+
+        // The UR5 at the origin reaches it; the end effector of the solution is E again.
+        let q = Ur::UR5
+            .nearest(
+                &flange,
+                &HOME,
+                &Selection {
+                    half_ranges: Some(HalfRanges::facing(0.1f64.atan2(0.4))),
+                    ..Selection::default()
+                },
+            )
+            .unwrap();
+        let (dp, dr) = pose_error(&end_effector_of(&Ur::UR5.forward(&q), 0.15), &e);
+        assert!(dp < 1e-9 && dr < 1e-9);
+
+        // Eq. 7.5–7.8: D̂ = O_E ⊗ (0, −1, 0, 0) ⊗ O_E* = −X_E = world +Z.
+        assert!((retreat_direction(&e).into_inner() - Vector3::z()).norm() < 1e-15);
+        // The distant pose: the box grown by 5 mm reaches z = 0.01 + 0.01 + 0.005 = 0.025; the
+        // grasp point is at 0.015, so the gripper retreats 1 cm, orientation unchanged.
+        let a = grasp_approach(&part_pose, &part, 0.005).unwrap();
+        assert!((a.distance - 0.01).abs() < 1e-12);
+        assert_pose(&a.distant, [0.4, 0.1, 0.025], quat(0.5, -0.5, 0.5, 0.5));
+        assert_eq!(a.exact, e);
+        // Eq. 7.4 literally: m_B of the grown box, half-diagonal of (0.025, 0.015, 0.015),
+        // √0.001075 = 0.032787…, from P_E: z = 0.015 + 0.032787 = 0.047787.
+        let m_b = bounding_radius(&part.bbox_about_com.unwrap(), 0.005);
+        assert!((m_b - 0.001075f64.sqrt()).abs() < 1e-15);
+        let literal = distant_pose(&e, &retreat_direction(&e), m_b);
+        assert_pose(
+            &literal,
+            [0.4, 0.1, 0.015 + 0.001075f64.sqrt()],
+            quat(0.5, -0.5, 0.5, 0.5),
+        );
+    }
+
+    #[test]
+    fn insertion_with_a_turned_child_eq_7_2() {
+        // Parent (centre of mass at its origin) at (0.5, 0, 0.1), unturned. The child sits
+        // 3 cm above the parent's origin, turned 180° about Z: R = (Tz 0.03, Rz180). The
+        // child's grasp is 1 cm along its own X from its centre of mass (at its origin).
+        // By hand: E position = (0.5, 0, 0.1) + (0, 0, 0.03) + Rz180 · (0.01, 0, 0)
+        // = (0.49, 0, 0.13); orientation Rz180 ⊗ F = (0, 0, 0, 1) ⊗ (√½, 0, √½, 0)
+        // = (0, −√½, 0, √½).
+        let parent_pose = Isometry3::translation(0.5, 0.0, 0.1);
+        let relation = RelationGeometry {
+            transform: pose([0.0, 0.0, 0.03], quat(0.0, 0.0, 0.0, 1.0)),
+            offset: 0.0,
+            insertion_axis: -Vector3::z_axis(),
+        };
+        let parent = PartFrames {
+            center_of_mass: Point3::origin(),
+            grasp_about_com: Isometry3::identity(),
+            bbox_about_com: Some(aabb([0.05, 0.05, 0.03])),
+        };
+        let child = PartFrames {
+            center_of_mass: Point3::origin(),
+            grasp_about_com: Isometry3::translation(0.01, 0.0, 0.0),
+            bbox_about_com: Some(aabb([0.01, 0.01, 0.02])),
+        };
+        let e = insert_target(&parent_pose, &relation, &child);
+        assert_pose(&e, [0.49, 0.0, 0.13], quat(0.0, -H, 0.0, H));
+        // Inserting puts the gripper where grasping the child at its assembled pose would.
+        assert_eq!(e, grasp_target(&(parent_pose * relation.transform), &child));
+
+        // Pre-contact: insertion along −Z, so the retreat is +Z. The parent's box grown by
+        // 5 mm tops at 0.1 + 0.03 + 0.005 = 0.135; the child's box bottom is at
+        // 0.13 − 0.02 = 0.11 (a peg half in its hole). Retreat 0.135 − 0.11 = 0.025:
+        // distant position (0.49, 0, 0.155), orientation unchanged.
+        let a = insert_approach(&parent_pose, &parent, &relation, &child, 0.005).unwrap();
+        assert!((a.distance - 0.025).abs() < 1e-12, "{}", a.distance);
+        assert!((a.direction.into_inner() - Vector3::z()).norm() < 1e-15);
+        assert_pose(&a.distant, [0.49, 0.0, 0.155], quat(0.0, -H, 0.0, H));
+    }
+
+    #[test]
+    fn sideways_insertion_into_a_turned_parent() {
+        // Parent at (0.3, 0.2, 0.05) turned +90° about X, so its Z axis is world −Y and the
+        // insertion axis −Z (parent frame) is world +Y. The child sits 2 cm along the parent's
+        // Z: at (0.3, 0.2 − 0.02, 0.05) = (0.3, 0.18, 0.05), same axes; grasped at its centre.
+        // By hand: E orientation Rx90 ⊗ F = (√½, √½, 0, 0) ⊗ (√½, 0, √½, 0) = (½, ½, ½, ½),
+        // whose X axis (the approach) is world +Y, the insertion direction.
+        let parent_pose = pose([0.3, 0.2, 0.05], quat(H, H, 0.0, 0.0));
+        let relation = RelationGeometry {
+            transform: Isometry3::translation(0.0, 0.0, 0.02),
+            offset: 0.0,
+            insertion_axis: -Vector3::z_axis(),
+        };
+        let parent = PartFrames {
+            center_of_mass: Point3::origin(),
+            grasp_about_com: Isometry3::identity(),
+            bbox_about_com: Some(aabb([0.04, 0.04, 0.01])),
+        };
+        let child = PartFrames {
+            center_of_mass: Point3::origin(),
+            grasp_about_com: Isometry3::identity(),
+            bbox_about_com: Some(aabb([0.005, 0.005, 0.015])),
+        };
+        let e = insert_target(&parent_pose, &relation, &child);
+        assert_pose(&e, [0.3, 0.18, 0.05], quat(0.5, 0.5, 0.5, 0.5));
+        assert!((e.rotation * Vector3::x() - Vector3::y()).norm() < 1e-15);
+        // Retreat along −Y. Parent's box spans y ∈ [0.19, 0.21] (its Z half-size 1 cm), the
+        // child's y ∈ [0.165, 0.195]: 5 mm of overlap plus the 5 mm margin = 1 cm, to
+        // (0.3, 0.17, 0.05).
+        let a = insert_approach(&parent_pose, &parent, &relation, &child, 0.005).unwrap();
+        assert!((a.direction.into_inner() + Vector3::y()).norm() < 1e-15);
+        assert!((a.distance - 0.01).abs() < 1e-12, "{}", a.distance);
+        assert_pose(&a.distant, [0.3, 0.17, 0.05], quat(0.5, 0.5, 0.5, 0.5));
+        // Without a bounding box there is no pre-contact pose, and the error says which.
+        let bare = PartFrames {
+            bbox_about_com: None,
+            ..child
+        };
+        let err = insert_approach(&parent_pose, &parent, &relation, &bare, 0.005).unwrap_err();
+        assert!(err.to_string().contains("inserted child"), "{err}");
+        assert!(grasp_approach(&parent_pose, &parent, -1.0).is_err());
+    }
+
+    #[test]
+    fn the_toggle_switch_fixture_chain_matches_its_cad_poses() {
+        // switch.json: the baton (Baton:1) is inserted into the case (Case:1). Inserting it at
+        // the case's final pose must put the gripper where grasping the baton at its own final
+        // pose does, and the grasp through the centre of mass (grasp_about_com) must agree with
+        // the part-frame grasp (Part::grasp).
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/thesis/switch.json");
+        let loaded = flexasm::import::load_document(&path).unwrap();
+        let (asm, an) = (&loaded.assembly, &loaded.analysis);
+        for (p, g) in asm.parts.iter().zip(&an.parts) {
+            let frames = PartFrames::new(p, g);
+            let via_com = grasp_target(&p.pose, &frames);
+            let via_part = p.pose * p.grasp * flexasm::kinematics::poses::fixed_rotation();
+            let (dp, dr) = pose_error(&via_com, &via_part);
+            assert!(dp < 1e-12 && dr < 1e-12, "{}", p.name);
+        }
+        let r = asm
+            .relations
+            .iter()
+            .position(|r| r.name == "Insert:1")
+            .unwrap();
+        let (child, parent) = (asm.relations[r].child, asm.relations[r].parent);
+        let cf = PartFrames::new(&asm.parts[child], &an.parts[child]);
+        let pf = PartFrames::new(&asm.parts[parent], &an.parts[parent]);
+        let e = insert_target(&asm.parts[parent].pose, &an.relations[r], &cf);
+        let (dp, dr) = pose_error(&e, &grasp_target(&asm.parts[child].pose, &cf));
+        assert!(dp < 1e-12 && dr < 1e-12);
+        // The pre-contact pose lifts the baton clear of the case, gripper orientation kept.
+        let a =
+            insert_approach(&asm.parts[parent].pose, &pf, &an.relations[r], &cf, 0.002).unwrap();
+        assert_eq!(a.distant.rotation, a.exact.rotation);
+        assert!(a.distance > 0.002, "{}", a.distance);
+    }
+}

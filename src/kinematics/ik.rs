@@ -154,7 +154,7 @@ impl Ur {
         let p5 = pose.translation.vector - self.d6 * z6;
         let radius = p5.x.hypot(p5.y);
         let ratio = self.d4 / radius;
-        if !(ratio <= 1.0 + BOUNDARY_SLACK) {
+        if ratio.is_nan() || ratio > 1.0 + BOUNDARY_SLACK {
             return Err(IkError::Unreachable(Unreachable::InsideShoulderOffset {
                 radius,
                 offset: self.d4,
@@ -194,7 +194,7 @@ impl Ur {
                 let planar = p.x.hypot(p.y);
                 let c3 = (planar * planar - self.a2 * self.a2 - self.a3 * self.a3)
                     / (2.0 * self.a2 * self.a3);
-                if !(c3.abs() <= 1.0 + BOUNDARY_SLACK) {
+                if c3.is_nan() || c3.abs() > 1.0 + BOUNDARY_SLACK {
                     let reason = if c3 > 0.0 {
                         Unreachable::TooFar {
                             distance: planar,
