@@ -1,7 +1,7 @@
 //! Arm kinematics: the motion layer under the execution backends.
 //!
 //! Pure math, no simulation: what a physics backend needs to turn the end-effector poses of
-//! Sec. 7.3 into joint targets for its arms ([docs/kinematics.md](../../docs/kinematics.md)).
+//! Sec. 7.3 into joint targets for its arms (`docs/kinematics.md`).
 //!
 //! | item | what it does |
 //! |---|---|
