@@ -298,6 +298,15 @@ mod chain {
         }
     }
 
+    /// A part with its centre of mass at its origin, a grasp about it and a box of half sizes.
+    fn centred(grasp_about_com: Isometry3<f64>, half: [f64; 3]) -> PartFrames {
+        PartFrames {
+            center_of_mass: Point3::origin(),
+            grasp_about_com,
+            bbox_about_com: Some(aabb(half)),
+        }
+    }
+
     fn assert_pose(got: &Isometry3<f64>, p: [f64; 3], q: UnitQuaternion<f64>) {
         let (dp, dr) = pose_error(got, &pose(p, q));
         assert!(dp < 1e-12 && dr < 1e-12, "{got:?} vs {p:?} {q:?}");
@@ -380,16 +389,8 @@ mod chain {
             offset: 0.0,
             insertion_axis: -Vector3::z_axis(),
         };
-        let parent = PartFrames {
-            center_of_mass: Point3::origin(),
-            grasp_about_com: Isometry3::identity(),
-            bbox_about_com: Some(aabb([0.05, 0.05, 0.03])),
-        };
-        let child = PartFrames {
-            center_of_mass: Point3::origin(),
-            grasp_about_com: Isometry3::translation(0.01, 0.0, 0.0),
-            bbox_about_com: Some(aabb([0.01, 0.01, 0.02])),
-        };
+        let parent = centred(Isometry3::identity(), [0.05, 0.05, 0.03]);
+        let child = centred(Isometry3::translation(0.01, 0.0, 0.0), [0.01, 0.01, 0.02]);
         let e = insert_target(&parent_pose, &relation, &child);
         assert_pose(&e, [0.49, 0.0, 0.13], quat(0.0, -H, 0.0, H));
         // Inserting puts the gripper where grasping the child at its assembled pose would.
@@ -418,16 +419,8 @@ mod chain {
             offset: 0.0,
             insertion_axis: -Vector3::z_axis(),
         };
-        let parent = PartFrames {
-            center_of_mass: Point3::origin(),
-            grasp_about_com: Isometry3::identity(),
-            bbox_about_com: Some(aabb([0.04, 0.04, 0.01])),
-        };
-        let child = PartFrames {
-            center_of_mass: Point3::origin(),
-            grasp_about_com: Isometry3::identity(),
-            bbox_about_com: Some(aabb([0.005, 0.005, 0.015])),
-        };
+        let parent = centred(Isometry3::identity(), [0.04, 0.04, 0.01]);
+        let child = centred(Isometry3::identity(), [0.005, 0.005, 0.015]);
         let e = insert_target(&parent_pose, &relation, &child);
         assert_pose(&e, [0.3, 0.18, 0.05], quat(0.5, 0.5, 0.5, 0.5));
         assert!((e.rotation * Vector3::x() - Vector3::y()).norm() < 1e-15);

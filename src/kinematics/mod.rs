@@ -16,6 +16,8 @@
 //! 0 (Z up along the first joint axis); the flange frame is DH frame 6 (Z out of the tool
 //! flange). Placing an arm in the cell is the caller's `base * flange` composition.
 
+#![deny(missing_docs)]
+
 mod ik;
 pub mod poses;
 mod select;
