@@ -476,3 +476,26 @@ mod chain {
         assert!(a.distance > 0.002, "{}", a.distance);
     }
 }
+
+#[test]
+fn poses_just_off_the_wrist_singularity_stay_accurate() {
+    // θ5 a hair from 0: the regular branches are used (|sin θ5| above the 1e-9 threshold), and
+    // every solution still reproduces the pose.
+    let ur = Ur::UR5;
+    for theta5 in [1e-8, 1e-6, 1e-4, PI - 1e-7] {
+        let q = [0.4, -1.1, 1.3, -0.7, theta5, 0.9];
+        let pose = ur.forward(&q);
+        let sols = ur
+            .inverse(&pose)
+            .unwrap_or_else(|e| panic!("{theta5}: {e}"));
+        for s in &sols {
+            let (dp, dr) = pose_error(&ur.forward(s), &pose);
+            assert!(dp < 1e-9 && dr < 1e-9, "θ5 {theta5}: {s:?} {dp:e} {dr:e}");
+        }
+        // And the original configuration is among them.
+        assert!(
+            sols.iter().any(|s| same_posture(s, &q, 1e-7)),
+            "{theta5}: {sols:?}"
+        );
+    }
+}
