@@ -12,6 +12,7 @@
 //! | import | [`import`] | documents (JSON/YAML) and graphs (OWL/Turtle) in, every rule checked |
 //! | model | [`model`] | the resolved assembly, SI units, names resolved |
 //! | analyze | [`analyze`], [`lint`] | geometry: transforms, offsets, bounding boxes, contacts, mass; the modelling rules |
+//! | infer | [`infer`] | connections (parent → child, axis, offset) from parts in their final poses, when relations are missing |
 //! | plan | [`plan`] | the thesis's plan algorithms over SPARQL; plans written back |
 //! | store | [`store`] | the embedded oxigraph store, one named graph per assembly |
 //! | export | [`export`] | RDF/XML or Turtle of one assembly, deterministic |
@@ -27,6 +28,7 @@ pub mod error;
 pub mod export;
 pub mod graph;
 pub mod import;
+pub mod infer;
 pub mod interpret;
 pub mod lint;
 pub mod model;

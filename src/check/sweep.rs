@@ -83,50 +83,120 @@ impl<'a> Shapes<'a> {
         let vel = to_vector(direction);
         let mut first: Option<Hit> = None;
         for &m in moving {
-            let Some((shape, local)) = &self.shrunk[m] else {
+            let Some((_, local)) = &self.shrunk[m] else {
                 continue;
             };
             let start = to_pose(&(back * self.asm.parts[m].pose * local));
             let m_box = self.path_box(m, direction, length);
             for &o in obstacles {
-                let Some(obstacle) = self.exact[o].as_ref().filter(|_| self.has_shape(o)) else {
+                if !self.has_shape(o) {
                     continue;
-                };
-                if let (Some(a), Some(b)) = (m_box, world_aabb(&self.asm.parts[o])) {
-                    if !overlaps(&a, &b) {
-                        continue;
-                    }
                 }
-                let options = ShapeCastOptions {
-                    max_time_of_impact: length as f32,
-                    target_distance: 0.0,
-                    stop_at_penetration: true,
-                    compute_impact_geometry_on_penetration: false,
-                };
-                let pose_o = obstacle.world(&self.asm.parts[o].pose);
-                let zero = parry3d::math::Vector::ZERO;
-                let Ok(Some(hit)) = cast_shapes(
-                    &start,
-                    vel,
-                    shape.as_ref(),
-                    &pose_o,
-                    zero,
-                    obstacle.shape(),
-                    options,
-                ) else {
-                    continue;
-                };
-                let t = hit.time_of_impact as f64;
-                if t < length - 1e-6 && first.as_ref().is_none_or(|f| t < f.travelled) {
-                    first = Some(Hit {
-                        obstacle: o,
-                        mover: m,
-                        travelled: t,
-                    });
+                if let Some(t) = self.cast(m, &start, vel, length, m_box, o) {
+                    if t < length - 1e-6 && first.as_ref().is_none_or(|f| t < f.travelled) {
+                        first = Some(Hit {
+                            obstacle: o,
+                            mover: m,
+                            travelled: t,
+                        });
+                    }
                 }
             }
         }
         Sweep { length, hit: first }
+    }
+
+    /// Moves part `m` (shrunk) from its final pose along `away` until its box clears the boxes
+    /// of all `obstacles` (plus [`START_MARGIN`]) and returns the first obstacle it meets.
+    /// Unlike [`Shapes::sweep`], primitive shapes take part: free-direction tests for
+    /// connection inference ([`crate::infer`]) run on the thesis's primitive fixtures too.
+    pub fn escape(&self, m: usize, away: &Unit<Vector3<f64>>, obstacles: &[usize]) -> Option<Hit> {
+        let (_, local) = self.shrunk[m].as_ref()?;
+        let mb = world_aabb(&self.asm.parts[m])?;
+        let all = union_box(
+            obstacles
+                .iter()
+                .filter_map(|&o| world_aabb(&self.asm.parts[o])),
+        )?;
+        let mut length = START_MARGIN;
+        for k in 0..3 {
+            let dk = away[k];
+            if dk > 1e-9 {
+                length = length.max((all.max[k] + START_MARGIN - mb.min[k]) / dk);
+            } else if dk < -1e-9 {
+                length = length.max((mb.max[k] - (all.min[k] - START_MARGIN)) / -dk);
+            }
+        }
+        let start = to_pose(&(self.asm.parts[m].pose * local));
+        let shift = away.into_inner() * length;
+        let path = Aabb {
+            min: mb.min.inf(&(mb.min + shift)),
+            max: mb.max.sup(&(mb.max + shift)),
+        };
+        obstacles
+            .iter()
+            .filter_map(|&o| {
+                let t = self.cast(m, &start, to_vector(away), length, Some(path), o)?;
+                Some(Hit {
+                    obstacle: o,
+                    mover: m,
+                    travelled: t,
+                })
+            })
+            .min_by(|a, b| a.travelled.total_cmp(&b.travelled))
+    }
+
+    /// How far part `m` (shrunk) travels along `into` after first touching `o` on its way from
+    /// outside into its final pose, metres (0 if it never touches `o`): the insertion depth.
+    pub fn depth(&self, m: usize, into: &Unit<Vector3<f64>>, o: usize) -> f64 {
+        let Some((_, local)) = &self.shrunk[m] else {
+            return 0.0;
+        };
+        let length = self.start_distance(&[m], into, o, &[o]);
+        let back = Translation3::from(-into.into_inner() * length);
+        let start = to_pose(&(back * self.asm.parts[m].pose * local));
+        let path = self.path_box(m, into, length);
+        self.cast(m, &start, to_vector(into), length, path, o)
+            .map_or(0.0, |t| (length - t).max(0.0))
+    }
+
+    /// Time of impact (metres travelled) of the shrunk part `m` starting at `start` with
+    /// velocity `vel` against obstacle `o` at its final pose, within `length`.
+    fn cast(
+        &self,
+        m: usize,
+        start: &parry3d::math::Pose,
+        vel: parry3d::math::Vector,
+        length: f64,
+        path: Option<Aabb>,
+        o: usize,
+    ) -> Option<f64> {
+        let (shape, _) = self.shrunk[m].as_ref()?;
+        let obstacle = self.exact[o].as_ref()?;
+        if let (Some(a), Some(b)) = (path, world_aabb(&self.asm.parts[o])) {
+            if !overlaps(&a, &b) {
+                return None;
+            }
+        }
+        let options = ShapeCastOptions {
+            max_time_of_impact: length as f32,
+            target_distance: 0.0,
+            stop_at_penetration: true,
+            compute_impact_geometry_on_penetration: false,
+        };
+        let pose_o = obstacle.world(&self.asm.parts[o].pose);
+        let zero = parry3d::math::Vector::ZERO;
+        let hit = cast_shapes(
+            start,
+            vel,
+            shape.as_ref(),
+            &pose_o,
+            zero,
+            obstacle.shape(),
+            options,
+        )
+        .ok()??;
+        Some(hit.time_of_impact as f64)
     }
 
     /// Whether moving part `m` (shrunk) overlaps obstacle `o` at their final poses.

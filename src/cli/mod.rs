@@ -1,6 +1,7 @@
 //! The command line: `flexasm <command>`.
 
 mod check;
+mod infer;
 mod run;
 
 use std::io::Write;
@@ -99,6 +100,8 @@ enum Command {
     },
     /// Plan an assembly and sweep every insertion along its axis (feasibility report).
     Check(check::CheckArgs),
+    /// Infer connections (parent → child, axis, offset) from final poses; score against relations.
+    Infer(infer::InferArgs),
     /// Draw each snapshot's connection graph as DOT and SVG (parents → children).
     Graph {
         /// A document or graph to import first (omit with --store to draw a stored assembly).
@@ -384,6 +387,7 @@ fn execute(cli: Cli) -> Result<i32> {
         }
         Command::Run(args) => run::run(&kb, args),
         Command::Check(args) => check::run(&kb, args),
+        Command::Infer(args) => infer::run(args),
         Command::Ontology { format, output } => {
             let bytes = match ExportFormat::from(format) {
                 ExportFormat::RdfXml => ontology::ASSEMBLY_BASE_OWL.as_bytes().to_vec(),

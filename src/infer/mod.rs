@@ -1,0 +1,476 @@
+//! Connection inference (the thesis's future work, Ch. 8): from parts in their final poses and
+//! nothing else, infer which part is connected to which (parent → child), along which
+//! insertion axis and with which offset, so that an assembly without relations can be planned.
+//!
+//! The method is assembly by disassembly (documented with its measured precision and recall in
+//! `docs/inference.md`):
+//!
+//! 1. **Contacts**: the exact contact graph ([`crate::analyze::contacts_exact`], parts handed to
+//!    parry in millimetres). Pairs that overlap by more than the clearance at their final poses
+//!    are *engaged*: a thread modelled at nominal size, or a primitive envelope through another
+//!    (a screw's cylinder through a plate).
+//! 2. **Grounded part** ([`choose_ground`]): the lowest part (minimal world Z, within
+//!    [`GROUND_BAND`]), and among the lowest the most covered one (most contacts, then the
+//!    largest footprint), as the thesis recommends (Sec. 5.1.1.1).
+//! 3. **Disassembly**: repeatedly remove a part that can translate to infinity along some
+//!    direction without meeting the parts still there ([`crate::check::Shapes::escape`], shrunk
+//!    mover, primitives included). Parts far from the ground in the remaining contact graph are
+//!    tried first. Candidate directions are ± the world axes and ± the part's frame axes; a part
+//!    engaged with another may only leave along the "odd" axis of itself or its partner (a
+//!    screw's length, a nut's thickness), since its thread holds it otherwise. Among the free
+//!    directions the one along which the part is *seated* wins: pushed back the other way it
+//!    meets a remaining neighbour soonest.
+//! 4. **Parent**: among the neighbours still present when the part is removed (so a part is
+//!    always removed before its parent), the engaged one it reaches deepest into along the
+//!    insertion axis (what a screw threads into, not the plate its head clamps), else the one
+//!    it is seated on, else the nearest touching one.
+//!
+//! The insertion axis is the opposite of the removal direction; the offset is the distance the
+//! child travels after first touching the parent ([`crate::check::Shapes::depth`]).
+
+mod apply;
+mod score;
+
+use std::collections::{BTreeSet, VecDeque};
+
+use nalgebra::{Unit, Vector3};
+use serde::Serialize;
+
+use crate::analyze::{contacts_exact, world_aabb};
+use crate::check::Shapes;
+use crate::error::{Error, Problem, Result};
+use crate::model::{Assembly, RelationKind};
+pub use apply::with_relations;
+pub use score::{score, Score, AXIS_TOLERANCE_DEG};
+
+/// Parts whose lowest point is within this of the lowest part's count as lowest (metres).
+pub const GROUND_BAND: f64 = 0.002;
+
+/// Settings of an inference run.
+#[derive(Debug, Clone, Copy)]
+pub struct Options {
+    /// Contact gap, metres.
+    pub tolerance: f64,
+    /// Clearance: movers are shrunk by it, and overlaps shallower than it are not engagement.
+    pub clearance: f64,
+}
+
+impl Options {
+    /// The assembly's contact tolerance for both.
+    pub fn for_assembly(asm: &Assembly) -> Self {
+        Options {
+            tolerance: asm.contact_tolerance,
+            clearance: asm.contact_tolerance,
+        }
+    }
+}
+
+/// Why a parent was chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Basis {
+    /// The child overlaps the parent at its final pose (a thread, an envelope through it) and
+    /// reaches deepest into it along the axis.
+    Engaged,
+    /// Pushed back along the insertion axis the child meets the parent first.
+    Seated,
+    /// Only a touching neighbour was left.
+    Touching,
+}
+
+/// One inferred connection.
+#[derive(Debug, Clone, Serialize)]
+pub struct InferredConnection {
+    /// Parent part index.
+    pub parent: usize,
+    /// Child part index.
+    pub child: usize,
+    /// Insertion direction in the assembly frame (unit): the child moves along it into its
+    /// final pose; it leaves along the opposite direction without collision.
+    pub axis: [f64; 3],
+    /// Distance travelled after first touching the parent, metres.
+    pub offset: f64,
+    /// The relation kind it becomes ([`with_relations`]).
+    #[serde(serialize_with = "kind_name")]
+    pub kind: RelationKind,
+    /// How the parent was chosen.
+    pub basis: Basis,
+    /// Whether the child had a free direction when removed (false: forced out, the least
+    /// blocked part at a dead end).
+    pub free: bool,
+    /// 0..1, from the basis, the number of candidates and freedom.
+    pub confidence: f64,
+    /// Human-readable reason.
+    pub reason: String,
+}
+
+fn kind_name<S: serde::Serializer>(k: &RelationKind, s: S) -> std::result::Result<S::Ok, S::Error> {
+    s.serialize_str(k.name())
+}
+
+/// The result of [`infer`].
+#[derive(Debug, Clone, Serialize)]
+pub struct Inference {
+    /// The inferred grounded part.
+    pub grounded: usize,
+    /// Connections, in disassembly order (the reverse is an assembly order).
+    pub connections: Vec<InferredConnection>,
+    /// Parts left without a parent (no contact with anything still present when removed).
+    pub unconnected: Vec<usize>,
+    /// Unordered contact pairs the inference started from.
+    pub contacts: Vec<(usize, usize)>,
+}
+
+/// Infers the connections of `asm` from its parts' shapes and final poses; relations in `asm`
+/// are ignored. Fails only on an assembly without parts.
+pub fn infer(asm: &Assembly, options: &Options) -> Result<Inference> {
+    if asm.parts.is_empty() {
+        return Err(Error::document(
+            &asm.name,
+            Problem::new("parts", "no parts to infer connections between", "add parts"),
+        ));
+    }
+    let mut bare = asm.clone();
+    bare.relations.clear();
+    let n = bare.parts.len();
+    let all: Vec<usize> = (0..n).collect();
+    let contacts = contacts_exact(&bare, &all, options.tolerance);
+    let mut adj = vec![BTreeSet::new(); n];
+    for &(i, j) in &contacts {
+        adj[i].insert(j);
+        adj[j].insert(i);
+    }
+    let shapes = Shapes::new(&bare, options.clearance);
+    let engaged: Vec<BTreeSet<usize>> = (0..n)
+        .map(|i| {
+            adj[i]
+                .iter()
+                .copied()
+                .filter(|&j| shapes.interferes(i, j) || shapes.interferes(j, i))
+                .collect()
+        })
+        .collect();
+    let grounded = choose_ground(&bare, &adj);
+    let ctx = Context {
+        asm: &bare,
+        shapes: &shapes,
+        adj: &adj,
+        engaged: &engaged,
+    };
+    let mut remaining: BTreeSet<usize> = all.iter().copied().collect();
+    let mut blocked_by: Vec<Option<BTreeSet<usize>>> = vec![None; n];
+    let mut connections = Vec::new();
+    let mut unconnected = Vec::new();
+    while remaining.len() > 1 {
+        let dist = distances(grounded, &adj, &remaining);
+        let mut order: Vec<usize> = remaining
+            .iter()
+            .copied()
+            .filter(|&p| p != grounded)
+            .collect();
+        order.sort_by(|&a, &b| {
+            dist[b]
+                .cmp(&dist[a])
+                .then(volume(&bare, a).total_cmp(&volume(&bare, b)))
+                .then(a.cmp(&b))
+        });
+        let mut chosen: Option<(usize, Removal)> = None;
+        let mut fallback: Option<(usize, Removal)> = None;
+        for &c in &order {
+            if let Some(b) = &blocked_by[c] {
+                if b.iter().all(|x| remaining.contains(x)) {
+                    continue;
+                }
+            }
+            let r = ctx.removal(c, &remaining);
+            if r.free {
+                chosen = Some((c, r));
+                break;
+            }
+            blocked_by[c] = Some(r.blockers.clone());
+            if fallback.as_ref().is_none_or(|(_, f)| r.travel > f.travel) {
+                fallback = Some((c, r));
+            }
+        }
+        let (c, r) = match chosen.or(fallback) {
+            Some(x) => x,
+            // Every candidate is cached as blocked by parts still present: force the first.
+            None => {
+                let c = order[0];
+                (c, ctx.removal(c, &remaining))
+            }
+        };
+        remaining.remove(&c);
+        match ctx.connection(c, &r, &remaining) {
+            Some(conn) => connections.push(conn),
+            None => unconnected.push(c),
+        }
+    }
+    Ok(Inference {
+        grounded,
+        connections,
+        unconnected,
+        contacts,
+    })
+}
+
+/// The grounded part: among the parts whose lowest world point is within [`GROUND_BAND`] of
+/// the lowest, the most covered (most contacts), then the one with the largest footprint
+/// (world X×Y extent), then the first.
+pub fn choose_ground(asm: &Assembly, adj: &[BTreeSet<usize>]) -> usize {
+    let boxes: Vec<_> = asm.parts.iter().map(world_aabb).collect();
+    let low = boxes
+        .iter()
+        .flatten()
+        .map(|b| b.min.z)
+        .fold(f64::INFINITY, f64::min);
+    let footprint = |i: usize| {
+        boxes[i]
+            .map(|b| (b.max.x - b.min.x) * (b.max.y - b.min.y))
+            .unwrap_or(0.0)
+    };
+    (0..asm.parts.len())
+        .filter(|&i| boxes[i].is_some_and(|b| b.min.z <= low + GROUND_BAND))
+        .max_by(|&a, &b| {
+            adj[a]
+                .len()
+                .cmp(&adj[b].len())
+                .then(footprint(a).total_cmp(&footprint(b)))
+                .then(b.cmp(&a))
+        })
+        .unwrap_or(0)
+}
+
+/// Breadth-first hop counts from `root` over contacts among `remaining` (unreachable: max).
+fn distances(root: usize, adj: &[BTreeSet<usize>], remaining: &BTreeSet<usize>) -> Vec<usize> {
+    let mut dist = vec![usize::MAX; adj.len()];
+    dist[root] = 0;
+    let mut queue = VecDeque::from([root]);
+    while let Some(p) = queue.pop_front() {
+        for &q in &adj[p] {
+            if remaining.contains(&q) && dist[q] == usize::MAX {
+                dist[q] = dist[p] + 1;
+                queue.push_back(q);
+            }
+        }
+    }
+    dist
+}
+
+/// The volume of a part's bounding box (a size order for the removal tries).
+fn volume(asm: &Assembly, p: usize) -> f64 {
+    asm.parts[p]
+        .bounding_box
+        .map(|b| (b.max - b.min).product())
+        .unwrap_or(0.0)
+}
+
+/// How a part leaves the remaining assembly.
+struct Removal {
+    /// Removal direction (world).
+    away: Unit<Vector3<f64>>,
+    /// Whether it leaves without collision.
+    free: bool,
+    /// When not free: the parts hit, over all directions tried.
+    blockers: BTreeSet<usize>,
+    /// When not free: the longest distance travelled before a hit.
+    travel: f64,
+    /// The remaining neighbour it is seated on along the removal, and the seat distance.
+    seat: Option<(usize, f64)>,
+}
+
+struct Context<'a> {
+    asm: &'a Assembly,
+    shapes: &'a Shapes<'a>,
+    adj: &'a [BTreeSet<usize>],
+    engaged: &'a [BTreeSet<usize>],
+}
+
+impl Context<'_> {
+    /// Tries every candidate direction of `c` against the other remaining parts.
+    fn removal(&self, c: usize, remaining: &BTreeSet<usize>) -> Removal {
+        let engaged: Vec<usize> = self.engaged[c]
+            .iter()
+            .copied()
+            .filter(|p| remaining.contains(p))
+            .collect();
+        let obstacles: Vec<usize> = remaining
+            .iter()
+            .copied()
+            .filter(|&o| o != c && !engaged.contains(&o))
+            .collect();
+        let neighbours: Vec<usize> = self.adj[c]
+            .iter()
+            .copied()
+            .filter(|p| remaining.contains(p) && !engaged.contains(p))
+            .collect();
+        let mut best: Option<Removal> = None;
+        let mut blockers = BTreeSet::new();
+        let mut travel: f64 = 0.0;
+        let mut first_dir = None;
+        for away in self.directions(c, &engaged) {
+            first_dir.get_or_insert(away);
+            if let Some(hit) = self.shapes.escape(c, &away, &obstacles) {
+                blockers.insert(hit.obstacle);
+                travel = travel.max(hit.travelled);
+                continue;
+            }
+            let seat = neighbours
+                .iter()
+                .filter_map(|&p| {
+                    let hit = self.shapes.escape(c, &-away, &[p])?;
+                    Some((p, hit.travelled))
+                })
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            let better = match (&best, seat) {
+                (None, _) => true,
+                (Some(b), Some(s)) => b.seat.is_none_or(|bs| s.1 < bs.1 - 1e-5),
+                (Some(_), None) => false,
+            };
+            if better {
+                best = Some(Removal {
+                    away,
+                    free: true,
+                    blockers: BTreeSet::new(),
+                    travel: f64::INFINITY,
+                    seat,
+                });
+            }
+            // An engaged part keeps the first free axis: its own comes first.
+            if !engaged.is_empty() {
+                break;
+            }
+        }
+        best.unwrap_or(Removal {
+            away: first_dir.unwrap_or(Vector3::z_axis()),
+            free: false,
+            blockers,
+            travel,
+            seat: None,
+        })
+    }
+
+    /// Candidate removal directions of `c`, most plausible first: for an engaged part ± its
+    /// own odd axis, then ± its partners'; otherwise ± its frame axes, then ± the world axes.
+    fn directions(&self, c: usize, engaged: &[usize]) -> Vec<Unit<Vector3<f64>>> {
+        let mut axes: Vec<Vector3<f64>> = Vec::new();
+        if engaged.is_empty() {
+            let r = self.asm.parts[c].pose.rotation;
+            axes.extend([r * Vector3::z(), r * Vector3::x(), r * Vector3::y()]);
+            axes.extend([Vector3::z(), Vector3::x(), Vector3::y()]);
+        } else {
+            axes.extend(std::iter::once(c).chain(engaged.iter().copied()).filter_map(|p| self.odd_axis(p)));
+        }
+        let mut out: Vec<Unit<Vector3<f64>>> = Vec::new();
+        for a in axes {
+            for v in [a, -a] {
+                let v = Unit::new_normalize(v);
+                if !out.iter().any(|u| u.dot(&v) > 0.9998) {
+                    out.push(v);
+                }
+            }
+        }
+        out
+    }
+
+    /// The axis of a part's bounding box whose extent differs most from the other two (a
+    /// screw's length, a washer's thickness), in the world frame.
+    fn odd_axis(&self, p: usize) -> Option<Vector3<f64>> {
+        let part = &self.asm.parts[p];
+        let b = part.bounding_box?;
+        let e = b.max - b.min;
+        let mut k = [0usize, 1, 2];
+        k.sort_by(|&i, &j| e[i].total_cmp(&e[j]));
+        let (lo, mid, hi) = (e[k[0]], e[k[1]], e[k[2]]);
+        let axis = if hi - mid > mid - lo { k[2] } else { k[0] };
+        Some(part.pose.rotation * Vector3::ith(axis, 1.0))
+    }
+
+    /// The connection of removed part `c` to its parent among `remaining`, if it has one.
+    fn connection(
+        &self,
+        c: usize,
+        r: &Removal,
+        remaining: &BTreeSet<usize>,
+    ) -> Option<InferredConnection> {
+        let into = -r.away;
+        let centre = |p: usize| {
+            world_aabb(&self.asm.parts[p])
+                .map(|b| nalgebra::center(&b.min, &b.max).coords.dot(&into))
+                .unwrap_or(0.0)
+        };
+        let engaged: Vec<usize> = self.engaged[c]
+            .iter()
+            .copied()
+            .filter(|p| remaining.contains(p))
+            .collect();
+        let name = |p: usize| self.asm.parts[p].name.as_str();
+        let (parent, basis, mut confidence, reason) = if let Some(&p) = engaged
+            .iter()
+            .max_by(|&&a, &&b| centre(a).total_cmp(&centre(b)))
+        {
+            let reason = if engaged.len() == 1 {
+                format!("overlaps {} at its final pose (thread or fit)", name(p))
+            } else {
+                format!(
+                    "overlaps {} parts; {} lies deepest along the axis",
+                    engaged.len(),
+                    name(p)
+                )
+            };
+            (p, Basis::Engaged, if engaged.len() == 1 { 0.9 } else { 0.7 }, reason)
+        } else if let Some((p, t)) = r.seat {
+            let reason = format!("seated on {} ({:.2} mm back along the axis)", name(p), t * 1e3);
+            (p, Basis::Seated, 0.8, reason)
+        } else {
+            let own = world_aabb(&self.asm.parts[c])?;
+            let mid = nalgebra::center(&own.min, &own.max);
+            let p = self.adj[c]
+                .iter()
+                .copied()
+                .filter(|p| remaining.contains(p))
+                .min_by(|&a, &b| {
+                    let d = |p: usize| {
+                        world_aabb(&self.asm.parts[p])
+                            .map(|b| (nalgebra::center(&b.min, &b.max) - mid).norm())
+                            .unwrap_or(f64::INFINITY)
+                    };
+                    d(a).total_cmp(&d(b))
+                })?;
+            (p, Basis::Touching, 0.4, format!("touches {}", name(p)))
+        };
+        let mut reason = reason;
+        if !r.free {
+            confidence *= 0.5;
+            reason.push_str("; no free direction, removed as the least blocked part");
+        }
+        let kind = match basis {
+            Basis::Engaged if self.screw_like(c, &into) => RelationKind::Rigid,
+            Basis::Engaged => RelationKind::Insert,
+            _ => RelationKind::Mate,
+        };
+        Some(InferredConnection {
+            parent,
+            child: c,
+            axis: into.into_inner().into(),
+            offset: self.shapes.depth(c, &into, parent),
+            kind,
+            basis,
+            free: r.free,
+            confidence,
+            reason,
+        })
+    }
+
+    /// Whether `c` is long and thin along `axis` (a screw or bolt).
+    fn screw_like(&self, c: usize, axis: &Unit<Vector3<f64>>) -> bool {
+        let Some(b) = self.asm.parts[c].bounding_box else {
+            return false;
+        };
+        let e = b.max - b.min;
+        let local = self.asm.parts[c].pose.rotation.inverse() * axis.into_inner();
+        let k = local.iamax();
+        let across = (0..3).filter(|&i| i != k).map(|i| e[i]).fold(0.0, f64::max);
+        e[k] >= 1.3 * across
+    }
+}
