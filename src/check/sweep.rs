@@ -107,15 +107,24 @@ impl<'a> Shapes<'a> {
     }
 
     /// Moves part `m` (shrunk) from its final pose along `away` until its box clears the boxes
-    /// of all `obstacles` (plus [`START_MARGIN`]) and returns the first obstacle it meets.
+    /// of the parts `clear` (all `obstacles` if empty) by [`START_MARGIN`], and returns the first
+    /// of `obstacles` it meets on the way.
     /// Unlike [`Shapes::sweep`], primitive shapes take part: free-direction tests for
     /// connection inference ([`crate::infer`]) run on the thesis's primitive fixtures too.
-    pub fn escape(&self, m: usize, away: &Unit<Vector3<f64>>, obstacles: &[usize]) -> Option<Hit> {
+    pub fn escape(
+        &self,
+        m: usize,
+        away: &Unit<Vector3<f64>>,
+        obstacles: &[usize],
+        clear: &[usize],
+    ) -> Option<Hit> {
         let (_, local) = self.shrunk[m].as_ref()?;
         let mb = world_aabb(&self.asm.parts[m])?;
+        let clear = if clear.is_empty() { obstacles } else { clear };
         let all = union_box(
-            obstacles
+            clear
                 .iter()
+                .chain(std::iter::once(&m))
                 .filter_map(|&o| world_aabb(&self.asm.parts[o])),
         )?;
         let mut length = START_MARGIN;

@@ -86,7 +86,14 @@ pub fn run(args: InferArgs) -> Result<i32> {
         }
         Format::Table => {
             let header: Vec<String> = [
-                "#", "Parent", "Child", "kind", "axis", "offset mm", "conf", "reason",
+                "#",
+                "Parent",
+                "Child",
+                "kind",
+                "axis",
+                "offset mm",
+                "conf",
+                "reason",
             ]
             .iter()
             .map(|s| s.to_string())
@@ -154,7 +161,11 @@ fn render_score(s: &Score) -> String {
         infer::AXIS_TOLERANCE_DEG,
         s.axis_agrees,
         s.matched,
-        if s.grounded_agrees { "agrees" } else { "differs" },
+        if s.grounded_agrees {
+            "agrees"
+        } else {
+            "differs"
+        },
     );
     for m in &s.missed {
         out.push_str(&format!("  missed: {m}\n"));

@@ -39,12 +39,23 @@ use serde::Serialize;
 use crate::analyze::{contacts_exact, world_aabb};
 use crate::check::Shapes;
 use crate::error::{Error, Problem, Result};
-use crate::model::{Assembly, RelationKind};
+use crate::model::{Assembly, RelationKind, Shape};
 pub use apply::with_relations;
 pub use score::{score, Score, AXIS_TOLERANCE_DEG};
 
 /// Parts whose lowest point is within this of the lowest part's count as lowest (metres).
 pub const GROUND_BAND: f64 = 0.002;
+
+/// A part pushed back along its insertion axis that meets a part it does not touch within
+/// this distance still counts as seated on it (metres): a washer the model leaves out.
+pub const SEAT_GAP: f64 = 0.003;
+
+/// How far from a screw-like part a part may be and still hold its tip (metres): threads
+/// modelled as clearance holes.
+pub const TIP_GAP: f64 = 0.001;
+
+/// Gaps (metres) tried in turn to join parts the contact tolerance leaves apart.
+pub const BRIDGE_GAPS: [f64; 4] = [0.0005, 0.001, 0.002, 0.003];
 
 /// Settings of an inference run.
 #[derive(Debug, Clone, Copy)]
@@ -72,6 +83,9 @@ pub enum Basis {
     /// The child overlaps the parent at its final pose (a thread, an envelope through it) and
     /// reaches deepest into it along the axis.
     Engaged,
+    /// A screw-like child (long along its axis, nothing threaded onto it) near several parts:
+    /// the one around its tip, which it threads into, not the one its head clamps.
+    Tip,
     /// Pushed back along the insertion axis the child meets the parent first.
     Seated,
     /// Only a touching neighbour was left.
@@ -117,6 +131,9 @@ pub struct Inference {
     pub connections: Vec<InferredConnection>,
     /// Parts left without a parent (no contact with anything still present when removed).
     pub unconnected: Vec<usize>,
+    /// Mesh parts overlapping three or more parts, two of them larger, at their final poses (deformable or
+    /// misplaced, e.g. a belt laid as a ring): left out of the inference.
+    pub set_aside: Vec<usize>,
     /// Unordered contact pairs the inference started from.
     pub contacts: Vec<(usize, usize)>,
 }
@@ -127,14 +144,46 @@ pub fn infer(asm: &Assembly, options: &Options) -> Result<Inference> {
     if asm.parts.is_empty() {
         return Err(Error::document(
             &asm.name,
-            Problem::new("parts", "no parts to infer connections between", "add parts"),
+            Problem::new(
+                "parts",
+                "no parts to infer connections between",
+                "add parts",
+            ),
         ));
     }
     let mut bare = asm.clone();
     bare.relations.clear();
     let n = bare.parts.len();
     let all: Vec<usize> = (0..n).collect();
-    let contacts = contacts_exact(&bare, &all, options.tolerance);
+    let mut contacts = contacts_exact(&bare, &all, options.tolerance);
+    // Bridge gaps: a part or group touching nothing else joins its nearest part within
+    // BRIDGE_GAPS (a panel the data leaves floating 2 mm above its base).
+    let mut group: Vec<usize> = (0..n).collect();
+    fn root(g: &mut [usize], i: usize) -> usize {
+        let mut r = i;
+        while g[r] != r {
+            r = g[r];
+        }
+        g[i] = r;
+        r
+    }
+    for &(i, j) in &contacts {
+        let (a, b) = (root(&mut group, i), root(&mut group, j));
+        group[a] = b;
+    }
+    for gap in BRIDGE_GAPS {
+        if gap <= options.tolerance {
+            continue;
+        }
+        for (i, j) in contacts_exact(&bare, &all, gap) {
+            let (a, b) = (root(&mut group, i), root(&mut group, j));
+            if a != b {
+                group[a] = b;
+                contacts.push((i, j));
+            }
+        }
+    }
+    contacts.sort_unstable();
     let mut adj = vec![BTreeSet::new(); n];
     for &(i, j) in &contacts {
         adj[i].insert(j);
@@ -150,14 +199,40 @@ pub fn infer(asm: &Assembly, options: &Options) -> Result<Inference> {
                 .collect()
         })
         .collect();
-    let grounded = choose_ground(&bare, &adj);
+    // A rigid part fits into at most one larger part (a thread, a press fit): a mesh part
+    // overlapping three or more parts, two or more of them larger, at its final pose is no rigid part at its place (a
+    // belt ring laid nominally over the pulleys), and it is set aside.
+    let set_aside: BTreeSet<usize> = (0..n)
+        .filter(|&i| {
+            matches!(bare.parts[i].shape, Some(Shape::Mesh { .. }))
+                && engaged[i].len() >= 3
+                && engaged[i]
+                    .iter()
+                    .filter(|&&j| volume(&bare, j) > volume(&bare, i))
+                    .count()
+                    >= 2
+        })
+        .collect();
+    let mut adj = adj;
+    for a in adj.iter_mut() {
+        a.retain(|j| !set_aside.contains(j));
+    }
+    let engaged: Vec<BTreeSet<usize>> = engaged
+        .into_iter()
+        .map(|e| e.into_iter().filter(|j| !set_aside.contains(j)).collect())
+        .collect();
+    let grounded = choose_ground(&bare, &adj, &set_aside);
     let ctx = Context {
         asm: &bare,
         shapes: &shapes,
         adj: &adj,
         engaged: &engaged,
     };
-    let mut remaining: BTreeSet<usize> = all.iter().copied().collect();
+    let mut remaining: BTreeSet<usize> = all
+        .iter()
+        .copied()
+        .filter(|i| !set_aside.contains(i))
+        .collect();
     let mut blocked_by: Vec<Option<BTreeSet<usize>>> = vec![None; n];
     let mut connections = Vec::new();
     let mut unconnected = Vec::new();
@@ -201,7 +276,11 @@ pub fn infer(asm: &Assembly, options: &Options) -> Result<Inference> {
             }
         };
         remaining.remove(&c);
-        match ctx.connection(c, &r, &remaining) {
+        // A bolt something threads onto (a nut) is held by it, not by a tapped part.
+        let bolt = connections
+            .iter()
+            .any(|k: &InferredConnection| k.parent == c && k.basis == Basis::Engaged);
+        match ctx.connection(c, &r, &remaining, bolt) {
             Some(conn) => connections.push(conn),
             None => unconnected.push(c),
         }
@@ -210,35 +289,65 @@ pub fn infer(asm: &Assembly, options: &Options) -> Result<Inference> {
         grounded,
         connections,
         unconnected,
+        set_aside: set_aside.into_iter().collect(),
         contacts,
     })
 }
 
-/// The grounded part: among the parts whose lowest world point is within [`GROUND_BAND`] of
-/// the lowest, the most covered (most contacts), then the one with the largest footprint
-/// (world X×Y extent), then the first.
-pub fn choose_ground(asm: &Assembly, adj: &[BTreeSet<usize>]) -> usize {
-    let boxes: Vec<_> = asm.parts.iter().map(world_aabb).collect();
-    let low = boxes
-        .iter()
-        .flatten()
-        .map(|b| b.min.z)
-        .fold(f64::INFINITY, f64::min);
-    let footprint = |i: usize| {
-        boxes[i]
-            .map(|b| (b.max.x - b.min.x) * (b.max.y - b.min.y))
-            .unwrap_or(0.0)
-    };
-    (0..asm.parts.len())
-        .filter(|&i| boxes[i].is_some_and(|b| b.min.z <= low + GROUND_BAND))
-        .max_by(|&a, &b| {
-            adj[a]
-                .len()
-                .cmp(&adj[b].len())
-                .then(footprint(a).total_cmp(&footprint(b)))
-                .then(b.cmp(&a))
-        })
-        .unwrap_or(0)
+/// The grounded part. For each world axis direction taken as gravity, the lowest parts along
+/// it (within [`GROUND_BAND`]) are candidates; a candidate scores the number of other parts whose
+/// box centre lies over its footprint (the thesis's "most covered by adding all other
+/// components"), then its contacts. The best candidate over all six directions wins, −Z first
+/// on ties (the thesis's "lowest minimal Z"); parts in `skip` never ground.
+pub fn choose_ground(asm: &Assembly, adj: &[BTreeSet<usize>], skip: &BTreeSet<usize>) -> usize {
+    let boxes: Vec<_> = (0..asm.parts.len())
+        .map(|i| world_aabb(&asm.parts[i]).filter(|_| !skip.contains(&i)))
+        .collect();
+    let mut best: Option<((usize, usize), usize)> = None;
+    for (axis, sign) in [
+        (2, 1.0),
+        (2, -1.0),
+        (0, 1.0),
+        (0, -1.0),
+        (1, 1.0),
+        (1, -1.0),
+    ] {
+        let low = |b: &crate::model::Aabb| {
+            if sign > 0.0 {
+                b.min[axis]
+            } else {
+                -b.max[axis]
+            }
+        };
+        let lowest = boxes
+            .iter()
+            .flatten()
+            .map(low)
+            .fold(f64::INFINITY, f64::min);
+        for g in 0..boxes.len() {
+            let Some(gb) = boxes[g].filter(|b| low(b) <= lowest + GROUND_BAND) else {
+                continue;
+            };
+            let covered = boxes
+                .iter()
+                .enumerate()
+                .filter(|&(i, b)| {
+                    i != g
+                        && b.is_some_and(|b| {
+                            let c = nalgebra::center(&b.min, &b.max);
+                            (0..3)
+                                .filter(|&k| k != axis)
+                                .all(|k| gb.min[k] <= c[k] && c[k] <= gb.max[k])
+                        })
+                })
+                .count();
+            let key = (covered, adj[g].len());
+            if best.is_none_or(|(k, _)| key > k) {
+                best = Some((key, g));
+            }
+        }
+    }
+    best.map_or(0, |(_, g)| g)
 }
 
 /// Breadth-first hop counts from `root` over contacts among `remaining` (unreachable: max).
@@ -304,24 +413,37 @@ impl Context<'_> {
             .copied()
             .filter(|p| remaining.contains(p) && !engaged.contains(p))
             .collect();
+        // The removal must clear what the part touches; beyond that a robot can turn away.
+        let near: Vec<usize> = self.adj[c]
+            .iter()
+            .copied()
+            .filter(|p| remaining.contains(p))
+            .collect();
         let mut best: Option<Removal> = None;
         let mut blockers = BTreeSet::new();
         let mut travel: f64 = 0.0;
         let mut first_dir = None;
         for away in self.directions(c, &engaged) {
             first_dir.get_or_insert(away);
-            if let Some(hit) = self.shapes.escape(c, &away, &obstacles) {
+            let h = self.shapes.escape(c, &away, &obstacles, &near);
+                eprintln!(
+                    "{} away {:?} engaged {:?} -> {:?}",
+                    self.asm.parts[c].name,
+                    away.as_slice(),
+                    engaged,
+                    h
+                );
+            }
+            if let Some(hit) = h {
                 blockers.insert(hit.obstacle);
                 travel = travel.max(hit.travelled);
                 continue;
             }
-            let seat = neighbours
-                .iter()
-                .filter_map(|&p| {
-                    let hit = self.shapes.escape(c, &-away, &[p])?;
-                    Some((p, hit.travelled))
-                })
-                .min_by(|a, b| a.1.total_cmp(&b.1));
+            let seat = self
+                .shapes
+                .escape(c, &-away, &obstacles, &near)
+                .filter(|h| neighbours.contains(&h.obstacle) || h.travelled <= SEAT_GAP)
+                .map(|h| (h.obstacle, h.travelled));
             let better = match (&best, seat) {
                 (None, _) => true,
                 (Some(b), Some(s)) => b.seat.is_none_or(|bs| s.1 < bs.1 - 1e-5),
@@ -359,7 +481,11 @@ impl Context<'_> {
             axes.extend([r * Vector3::z(), r * Vector3::x(), r * Vector3::y()]);
             axes.extend([Vector3::z(), Vector3::x(), Vector3::y()]);
         } else {
-            axes.extend(std::iter::once(c).chain(engaged.iter().copied()).filter_map(|p| self.odd_axis(p)));
+            axes.extend(
+                std::iter::once(c)
+                    .chain(engaged.iter().copied())
+                    .filter_map(|p| self.odd_axis(p)),
+            );
         }
         let mut out: Vec<Unit<Vector3<f64>>> = Vec::new();
         for a in axes {
@@ -392,51 +518,105 @@ impl Context<'_> {
         c: usize,
         r: &Removal,
         remaining: &BTreeSet<usize>,
+        bolt: bool,
     ) -> Option<InferredConnection> {
         let into = -r.away;
-        let centre = |p: usize| {
+        let own = world_aabb(&self.asm.parts[c])?;
+        // How far along the axis the part's box overlaps a neighbour's (where its tip is).
+        let reach = |p: usize| {
             world_aabb(&self.asm.parts[p])
-                .map(|b| nalgebra::center(&b.min, &b.max).coords.dot(&into))
-                .unwrap_or(0.0)
+                .map(|b| {
+                    (0..3)
+                        .map(|k| {
+                            into[k]
+                                * if into[k] > 0.0 {
+                                    b.max[k].min(own.max[k])
+                                } else {
+                                    b.min[k].max(own.min[k])
+                                }
+                        })
+                        .sum::<f64>()
+                })
+                .unwrap_or(f64::NEG_INFINITY)
+        };
+        let deepest = |ps: &[usize]| {
+            ps.iter()
+                .copied()
+                .max_by(|&a, &b| reach(a).total_cmp(&reach(b)))
         };
         let engaged: Vec<usize> = self.engaged[c]
             .iter()
             .copied()
             .filter(|p| remaining.contains(p))
             .collect();
-        let name = |p: usize| self.asm.parts[p].name.as_str();
-        let (parent, basis, mut confidence, reason) = if let Some(&p) = engaged
+        let neighbours: Vec<usize> = self.adj[c]
             .iter()
-            .max_by(|&&a, &&b| centre(a).total_cmp(&centre(b)))
-        {
+            .copied()
+            .filter(|p| remaining.contains(p))
+            .collect();
+        let name = |p: usize| self.asm.parts[p].name.as_str();
+        let screw = self.screw_like(c, &into);
+        let tapped = screw && !bolt;
+        let mesh = matches!(self.asm.parts[c].shape, Some(Shape::Mesh { .. }));
+        let depth = |p: usize| self.shapes.depth(c, &into, p);
+        let engaged_parent = if mesh {
+            engaged
+                .iter()
+                .copied()
+                .max_by(|&a, &b| depth(a).total_cmp(&depth(b)))
+        } else {
+            deepest(&engaged)
+        };
+        let (parent, basis, mut confidence, reason) = if let Some(p) = engaged_parent {
             let reason = if engaged.len() == 1 {
                 format!("overlaps {} at its final pose (thread or fit)", name(p))
             } else {
                 format!(
-                    "overlaps {} parts; {} lies deepest along the axis",
+                    "overlaps {} parts; {} holds it deepest",
                     engaged.len(),
                     name(p)
                 )
             };
-            (p, Basis::Engaged, if engaged.len() == 1 { 0.9 } else { 0.7 }, reason)
+            (
+                p,
+                Basis::Engaged,
+                if engaged.len() == 1 { 0.9 } else { 0.7 },
+                reason,
+            )
+        } else if let Some(p) = tapped
+            .then(|| {
+                let near: Vec<usize> = remaining
+                    .iter()
+                    .copied()
+                    .filter(|&p| {
+                        neighbours.contains(&p)
+                            || !contacts_exact(self.asm, &[c, p], TIP_GAP).is_empty()
+                    })
+                    .collect();
+                deepest(&near).filter(|_| near.len() > 1)
+            })
+            .flatten()
+        {
+            let reason = format!("screw-like: its tip is in {}", name(p));
+            (p, Basis::Tip, 0.7, reason)
         } else if let Some((p, t)) = r.seat {
-            let reason = format!("seated on {} ({:.2} mm back along the axis)", name(p), t * 1e3);
+            let reason = format!(
+                "seated on {} ({:.2} mm back along the axis)",
+                name(p),
+                t * 1e3
+            );
             (p, Basis::Seated, 0.8, reason)
         } else {
-            let own = world_aabb(&self.asm.parts[c])?;
             let mid = nalgebra::center(&own.min, &own.max);
-            let p = self.adj[c]
+            let d = |p: usize| {
+                world_aabb(&self.asm.parts[p])
+                    .map(|b| (nalgebra::center(&b.min, &b.max) - mid).norm())
+                    .unwrap_or(f64::INFINITY)
+            };
+            let p = neighbours
                 .iter()
                 .copied()
-                .filter(|p| remaining.contains(p))
-                .min_by(|&a, &b| {
-                    let d = |p: usize| {
-                        world_aabb(&self.asm.parts[p])
-                            .map(|b| (nalgebra::center(&b.min, &b.max) - mid).norm())
-                            .unwrap_or(f64::INFINITY)
-                    };
-                    d(a).total_cmp(&d(b))
-                })?;
+                .min_by(|&a, &b| d(a).total_cmp(&d(b)))?;
             (p, Basis::Touching, 0.4, format!("touches {}", name(p)))
         };
         let mut reason = reason;
@@ -445,7 +625,7 @@ impl Context<'_> {
             reason.push_str("; no free direction, removed as the least blocked part");
         }
         let kind = match basis {
-            Basis::Engaged if self.screw_like(c, &into) => RelationKind::Rigid,
+            Basis::Engaged | Basis::Tip if screw => RelationKind::Rigid,
             Basis::Engaged => RelationKind::Insert,
             _ => RelationKind::Mate,
         };

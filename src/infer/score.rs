@@ -95,12 +95,16 @@ pub fn score(truth: &Assembly, inference: &Inference) -> Score {
         if same.is_some() {
             directed += 1;
         }
-        let candidates = same
+        let candidates = same.into_iter().flatten().copied().chain(
+            axes.get(&(c.child, c.parent))
+                .into_iter()
+                .flatten()
+                .map(|a| -a),
+        );
+        if candidates
             .into_iter()
-            .flatten()
-            .copied()
-            .chain(axes.get(&(c.child, c.parent)).into_iter().flatten().map(|a| -a));
-        if candidates.into_iter().any(|a| a.normalize().dot(&axis) >= cos) {
+            .any(|a| a.normalize().dot(&axis) >= cos)
+        {
             axis_agrees += 1;
         }
     }
