@@ -425,16 +425,7 @@ impl Context<'_> {
         let mut first_dir = None;
         for away in self.directions(c, &engaged) {
             first_dir.get_or_insert(away);
-            let h = self.shapes.escape(c, &away, &obstacles, &near);
-                eprintln!(
-                    "{} away {:?} engaged {:?} -> {:?}",
-                    self.asm.parts[c].name,
-                    away.as_slice(),
-                    engaged,
-                    h
-                );
-            }
-            if let Some(hit) = h {
+            if let Some(hit) = self.shapes.escape(c, &away, &obstacles, &near) {
                 blockers.insert(hit.obstacle);
                 travel = travel.max(hit.travelled);
                 continue;
