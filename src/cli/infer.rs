@@ -9,7 +9,7 @@ use serde::Serialize;
 
 use flexasm::error::{Error, Result};
 use flexasm::import;
-use flexasm::infer::{self, InferredConnection, Options, Score};
+use flexasm::infer::{self, InferredConnection, Options, Score, Up};
 use flexasm::query::render_table;
 
 /// Arguments of `flexasm infer`.
@@ -20,6 +20,10 @@ pub struct InferArgs {
     /// Contact tolerance and clearance in millimetres (default: the assembly's tolerance).
     #[arg(long)]
     tolerance: Option<f64>,
+    /// The world's up direction (`z`, `-y`, …) for choosing the grounded part; default: the
+    /// world axis direction over whose lowest part the most parts stand.
+    #[arg(long)]
+    up: Option<String>,
     /// Output format.
     #[arg(short, long, value_enum, default_value_t = Format::Table)]
     format: Format,
@@ -61,6 +65,12 @@ pub fn run(args: InferArgs) -> Result<i32> {
         }
         options.tolerance = t / 1000.0;
         options.clearance = t / 1000.0;
+    }
+    if let Some(u) = &args.up {
+        options.up = Some(
+            Up::parse(u)
+                .ok_or_else(|| Error::Usage(format!("--up {u}: give x, y, z, -x, -y or -z")))?,
+        );
     }
     let inference = infer::infer(&asm, &options)?;
     let score = (!asm.relations.is_empty()).then(|| infer::score(&asm, &inference));

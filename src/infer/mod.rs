@@ -9,9 +9,10 @@
 //!    parry in millimetres). Pairs that overlap by more than the clearance at their final poses
 //!    are *engaged*: a thread modelled at nominal size, or a primitive envelope through another
 //!    (a screw's cylinder through a plate).
-//! 2. **Grounded part** ([`choose_ground`]): the lowest part (minimal world Z, within
-//!    [`GROUND_BAND`]), and among the lowest the most covered one (most contacts, then the
-//!    largest footprint), as the thesis recommends (Sec. 5.1.1.1).
+//! 2. **Grounded part** ([`choose_ground`]): the most covered part (most other parts stand
+//!    over its footprint), then the lowest, with gravity along −Z or, when another world axis
+//!    covers more (o2ac frames put the base plate's normal along Y), along that axis, as the
+//!    thesis recommends (Sec. 5.1.1.1).
 //! 3. **Disassembly**: repeatedly remove a part that can translate to infinity along some
 //!    direction without meeting the parts still there ([`crate::check::Shapes::escape`], shrunk
 //!    mover, primitives included). Parts far from the ground in the remaining contact graph are
@@ -43,7 +44,7 @@ use crate::model::{Assembly, RelationKind, Shape};
 pub use apply::with_relations;
 pub use score::{score, Score, AXIS_TOLERANCE_DEG};
 
-/// Parts whose lowest point is within this of the lowest part's count as lowest (metres).
+/// Parts whose bottoms are within this of each other count as equally low (metres).
 pub const GROUND_BAND: f64 = 0.002;
 
 /// A part pushed back along its insertion axis that meets a part it does not touch within
@@ -64,6 +65,8 @@ pub struct Options {
     pub tolerance: f64,
     /// Clearance: movers are shrunk by it, and overlaps shallower than it are not engagement.
     pub clearance: f64,
+    /// The world's up direction, if known ([`choose_ground`] tries all six otherwise).
+    pub up: Option<Up>,
 }
 
 impl Options {
@@ -72,6 +75,7 @@ impl Options {
         Options {
             tolerance: asm.contact_tolerance,
             clearance: asm.contact_tolerance,
+            up: None,
         }
     }
 }
@@ -221,7 +225,7 @@ pub fn infer(asm: &Assembly, options: &Options) -> Result<Inference> {
         .into_iter()
         .map(|e| e.into_iter().filter(|j| !set_aside.contains(j)).collect())
         .collect();
-    let grounded = choose_ground(&bare, &adj, &set_aside);
+    let grounded = choose_ground(&bare, &adj, &set_aside, options.up);
     let ctx = Context {
         asm: &bare,
         shapes: &shapes,
@@ -294,25 +298,29 @@ pub fn infer(asm: &Assembly, options: &Options) -> Result<Inference> {
     })
 }
 
-/// The grounded part. For each world axis direction taken as gravity, the lowest parts along
-/// it (within [`GROUND_BAND`]) are candidates; a candidate scores the number of other parts whose
-/// box centre lies over its footprint (the thesis's "most covered by adding all other
-/// components"), then its contacts. The best candidate over all six directions wins, −Z first
-/// on ties (the thesis's "lowest minimal Z"); parts in `skip` never ground.
-pub fn choose_ground(asm: &Assembly, adj: &[BTreeSet<usize>], skip: &BTreeSet<usize>) -> usize {
+/// The grounded part, by the thesis's two criteria (Sec. 5.1.1.1): "the lowest minimal Z" and
+/// "most covered by adding all other components". Along a gravity direction (a world axis,
+/// `up` if given, else each of the six in turn), the candidates are the lowest parts (bottoms
+/// within [`GROUND_BAND`] of the lowest); each scores the number of other parts whose box
+/// centre lies over its footprint, then its box volume ("largest"), then its contacts. With
+/// no `up`, the direction whose best candidate covers most wins, −Z first on ties. Parts in
+/// `skip` never ground.
+pub fn choose_ground(
+    asm: &Assembly,
+    adj: &[BTreeSet<usize>],
+    skip: &BTreeSet<usize>,
+    up: Option<Up>,
+) -> usize {
     let boxes: Vec<_> = (0..asm.parts.len())
         .map(|i| world_aabb(&asm.parts[i]).filter(|_| !skip.contains(&i)))
         .collect();
-    let mut best: Option<((usize, usize), usize)> = None;
-    for (axis, sign) in [
-        (2, 1.0),
-        (2, -1.0),
-        (0, 1.0),
-        (0, -1.0),
-        (1, 1.0),
-        (1, -1.0),
-    ] {
-        let low = |b: &crate::model::Aabb| {
+    let directions: Vec<Up> = match up {
+        Some(u) => vec![u],
+        None => Up::ALL.to_vec(),
+    };
+    let mut best: Option<((usize, f64, usize), usize)> = None;
+    for Up(axis, sign) in directions {
+        let bottom = |b: &crate::model::Aabb| {
             if sign > 0.0 {
                 b.min[axis]
             } else {
@@ -322,10 +330,11 @@ pub fn choose_ground(asm: &Assembly, adj: &[BTreeSet<usize>], skip: &BTreeSet<us
         let lowest = boxes
             .iter()
             .flatten()
-            .map(low)
+            .map(bottom)
             .fold(f64::INFINITY, f64::min);
-        for g in 0..boxes.len() {
-            let Some(gb) = boxes[g].filter(|b| low(b) <= lowest + GROUND_BAND) else {
+        let mut here: Option<((usize, f64, usize), usize)> = None;
+        for (g, gb) in boxes.iter().enumerate() {
+            let Some(gb) = gb.filter(|b| bottom(b) <= lowest + GROUND_BAND) else {
                 continue;
             };
             let covered = boxes
@@ -341,13 +350,57 @@ pub fn choose_ground(asm: &Assembly, adj: &[BTreeSet<usize>], skip: &BTreeSet<us
                         })
                 })
                 .count();
-            let key = (covered, adj[g].len());
-            if best.is_none_or(|(k, _)| key > k) {
+            let key = (covered, (gb.max - gb.min).product(), adj[g].len());
+            let better = here.is_none_or(|(k, _)| {
+                key.0
+                    .cmp(&k.0)
+                    .then(key.1.total_cmp(&k.1))
+                    .then(key.2.cmp(&k.2))
+                    .is_gt()
+            });
+            if better {
+                here = Some((key, g));
+            }
+        }
+        if let Some((key, g)) = here {
+            if best.is_none_or(|(k, _)| key.0 > k.0) {
                 best = Some((key, g));
             }
         }
     }
     best.map_or(0, |(_, g)| g)
+}
+
+/// Which way is up: a world axis (0 = X, 1 = Y, 2 = Z) and a sign.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Up(pub usize, pub f64);
+
+impl Up {
+    /// The six world axis directions, +Z first.
+    pub const ALL: [Up; 6] = [
+        Up(2, 1.0),
+        Up(2, -1.0),
+        Up(0, 1.0),
+        Up(0, -1.0),
+        Up(1, 1.0),
+        Up(1, -1.0),
+    ];
+
+    /// Parses `x`, `-y`, `+z`, ….
+    pub fn parse(s: &str) -> Option<Up> {
+        let (sign, axis) = match s.as_bytes() {
+            [b'-', a] => (-1.0, *a),
+            [b'+', a] | [a] => (1.0, *a),
+            _ => return None,
+        };
+        let k = match axis.to_ascii_lowercase() {
+            b'x' => 0,
+            b'y' => 1,
+            b'z' => 2,
+            _ => return None,
+        };
+        Some(Up(k, sign))
+    }
 }
 
 /// Breadth-first hop counts from `root` over contacts among `remaining` (unreachable: max).
