@@ -122,6 +122,13 @@ pub struct InferredConnection {
     pub reason: String,
 }
 
+impl InferredConnection {
+    /// Whether it becomes a screw relation.
+    pub fn screw_kind(&self) -> bool {
+        self.kind == RelationKind::Rigid
+    }
+}
+
 fn kind_name<S: serde::Serializer>(k: &RelationKind, s: S) -> std::result::Result<S::Ok, S::Error> {
     s.serialize_str(k.name())
 }
