@@ -224,7 +224,6 @@ pub fn infer(asm: &Assembly, options: &Options) -> Result<Inference> {
                     >= 2
         })
         .collect();
-    let mut adj = adj;
     for a in adj.iter_mut() {
         a.retain(|j| !set_aside.contains(j));
     }
