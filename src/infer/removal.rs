@@ -150,32 +150,49 @@ impl Context<'_> {
         let into = -r.away;
         let own = world_aabb(&self.asm.parts[c])?;
         // How far along the axis the part's box overlaps a neighbour's (where its tip is).
+        // Where along the axis the part's box overlaps a neighbour's: (far end, near end). The
+        // deepest neighbour holds its tip; on a tie the one whose overlap starts deeper.
         let reach = |p: usize| {
             world_aabb(&self.asm.parts[p])
                 .map(|b| {
-                    (0..3)
-                        .map(|k| {
-                            into[k]
-                                * if into[k] > 0.0 {
-                                    b.max[k].min(own.max[k])
-                                } else {
-                                    b.min[k].max(own.min[k])
-                                }
-                        })
-                        .sum::<f64>()
+                    let (mut far, mut near) = (0.0, 0.0);
+                    for k in 0..3 {
+                        let (lo, hi) = (b.min[k].max(own.min[k]), b.max[k].min(own.max[k]));
+                        let (f, n) = if into[k] > 0.0 { (hi, lo) } else { (lo, hi) };
+                        far += into[k] * f;
+                        near += into[k] * n;
+                    }
+                    (far, near)
                 })
-                .unwrap_or(f64::NEG_INFINITY)
+                .unwrap_or((f64::NEG_INFINITY, f64::NEG_INFINITY))
         };
         let deepest = |ps: &[usize]| {
-            ps.iter()
-                .copied()
-                .max_by(|&a, &b| reach(a).total_cmp(&reach(b)))
+            ps.iter().copied().max_by(|&a, &b| {
+                let (ra, rb) = (reach(a), reach(b));
+                (ra.0 - rb.0)
+                    .abs()
+                    .le(&1e-6)
+                    .then(|| ra.1.total_cmp(&rb.1))
+                    .unwrap_or(ra.0.total_cmp(&rb.0))
+            })
         };
-        let engaged: Vec<usize> = self.engaged[c]
+        // A primitive that encloses the whole part is an envelope (a case, a cover, a belt
+        // loop), not what the part is fixed in, unless nothing else holds it.
+        let encloses = |p: usize| {
+            world_aabb(&self.asm.parts[p]).is_some_and(|b| {
+                !matches!(self.asm.parts[p].shape, Some(Shape::Mesh { .. }))
+                    && (0..3)
+                        .all(|k| b.min[k] <= own.min[k] + 1e-9 && own.max[k] <= b.max[k] + 1e-9)
+            })
+        };
+        let mut engaged: Vec<usize> = self.engaged[c]
             .iter()
             .copied()
             .filter(|p| remaining.contains(p))
             .collect();
+        if engaged.iter().any(|&p| !encloses(p)) {
+            engaged.retain(|&p| !encloses(p));
+        }
         let neighbours: Vec<usize> = self.adj[c]
             .iter()
             .copied()

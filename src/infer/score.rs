@@ -67,12 +67,18 @@ fn ratio(a: usize, b: usize) -> f64 {
     }
 }
 
-/// Scores `inference` against the relations of `truth` (the same parts, by index).
+/// Scores `inference` against the relations of `truth`'s last snapshot (the same parts, by
+/// index): the final poses are that snapshot's.
 pub fn score(truth: &Assembly, inference: &Inference) -> Score {
     let name = |i: usize| truth.parts[i].name.as_str();
     // Directed true pair → insertion axes (world) of its relations.
     let mut axes: BTreeMap<(usize, usize), Vec<Vector3<f64>>> = BTreeMap::new();
-    for r in &truth.relations {
+    // The final poses are those of the last snapshot: its relations are the truth.
+    let last: Vec<usize> = match truth.snapshots.last() {
+        Some(s) => s.relations.clone(),
+        None => (0..truth.relations.len()).collect(),
+    };
+    for r in last.iter().map(|&i| &truth.relations[i]) {
         let axis = truth.parts[r.parent].pose.rotation * -r.parent_surface.normal.into_inner();
         axes.entry((r.parent, r.child)).or_default().push(axis);
     }
