@@ -169,11 +169,11 @@ impl Context<'_> {
         let deepest = |ps: &[usize]| {
             ps.iter().copied().max_by(|&a, &b| {
                 let (ra, rb) = (reach(a), reach(b));
-                (ra.0 - rb.0)
-                    .abs()
-                    .le(&1e-6)
-                    .then(|| ra.1.total_cmp(&rb.1))
-                    .unwrap_or(ra.0.total_cmp(&rb.0))
+                if (ra.0 - rb.0).abs() <= 1e-6 {
+                    ra.1.total_cmp(&rb.1)
+                } else {
+                    ra.0.total_cmp(&rb.0)
+                }
             })
         };
         // A primitive that encloses the whole part is an envelope (a case, a cover, a belt
