@@ -30,8 +30,18 @@ fn bench_precision_and_recall() {
     let asm = bench();
     let inference = infer::infer(&asm, &Options::for_assembly(&asm)).unwrap();
     let s = infer::score(&asm, &inference);
-    assert!(s.precision() >= 0.9, "precision {:.3}: {:?}", s.precision(), s.extra);
-    assert!(s.recall() >= 0.9, "recall {:.3}: {:?}", s.recall(), s.missed);
+    assert!(
+        s.precision() >= 0.9,
+        "precision {:.3}: {:?}",
+        s.precision(),
+        s.extra
+    );
+    assert!(
+        s.recall() >= 0.9,
+        "recall {:.3}: {:?}",
+        s.recall(),
+        s.missed
+    );
     assert_eq!((s.truth, s.matched, s.directed), (6, 6, 6), "{s:?}");
     assert_eq!(s.axis_agrees, 6, "every insertion axis is −Z: {s:?}");
     assert!(s.grounded_agrees);
@@ -179,7 +189,11 @@ fn cli_prints_connections_and_score() {
         .current_dir(root())
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["grounded"], "Base:1");
     assert_eq!(v["connections"].as_array().unwrap().len(), 6);
