@@ -12,6 +12,7 @@
 //! | import | [`import`] | documents (JSON/YAML), o2ac folders and sidecars, graphs (OWL/Turtle) in, every rule checked |
 //! | model | [`model`] | the resolved assembly, SI units, names resolved |
 //! | analyze | [`analyze`], [`lint`] | geometry: meshes, transforms, offsets, bounding boxes, exact contacts, mass; the modelling rules |
+//! | infer | [`infer`] | connections (parent → child, axis, offset) from parts in their final poses, when relations are missing |
 //! | plan | [`plan`] | the thesis's plan algorithms over SPARQL; plans written back |
 //! | check | [`check`] | insertion feasibility: each action swept along its axis (mesh shape casting) |
 //! | store | [`store`] | the embedded oxigraph store, one named graph per assembly |
@@ -29,6 +30,7 @@ pub mod error;
 pub mod export;
 pub mod graph;
 pub mod import;
+pub mod infer;
 pub mod interpret;
 pub mod kinematics;
 pub mod lint;
