@@ -84,6 +84,7 @@ fn part(name: &str, (points, tris): Tris) -> Part {
         center_of_mass: mesh.centroid,
         shape: Some(Shape::Mesh {
             path: format!("generated/{name}"),
+            file: format!("generated/{name}").into(),
             scale: 1.0,
             pose: Isometry3::identity(),
             mesh,
