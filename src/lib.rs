@@ -18,8 +18,10 @@
 //! | interpret | [`interpret`] | the plan as dual-arm skills (Alg. 5.13–5.21), with the experts' checks |
 //! | dispatch | [`dispatch`], [`backend`] | skills run on a backend, pre/post-conditions checked in the store |
 //! | query | [`query`], [`graph`] | SPARQL with table/JSON/CSV/TSV output; connection graphs as DOT/SVG |
+//! | api | [`api`] | `flexasm serve`: SPARQL 1.1 Protocol, Graph Store Protocol, the JSON pipeline API, jobs and change events over HTTP |
 
 pub mod analyze;
+pub mod api;
 pub mod backend;
 pub mod dispatch;
 pub mod error;

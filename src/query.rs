@@ -42,6 +42,18 @@ pub enum Scope {
     Graph(NamedNode),
 }
 
+/// A SPARQL evaluator with the usual prefixes predeclared (the CLI's `query` and the HTTP
+/// API's `/sparql` and `/update` read queries the same way).
+pub fn evaluator() -> Result<SparqlEvaluator> {
+    let mut evaluator = SparqlEvaluator::new();
+    for (p, iri) in PREFIXES {
+        evaluator = evaluator
+            .with_prefix(p, iri)
+            .map_err(|e| Error::Sparql(e.to_string()))?;
+    }
+    Ok(evaluator)
+}
+
 /// Runs `sparql` on `kb` and writes the results to `out`.
 pub fn run_query(
     kb: &KnowledgeBase,
@@ -50,13 +62,7 @@ pub fn run_query(
     format: OutputFormat,
     out: &mut dyn Write,
 ) -> Result<()> {
-    let mut evaluator = SparqlEvaluator::new();
-    for (p, iri) in PREFIXES {
-        evaluator = evaluator
-            .with_prefix(p, iri)
-            .map_err(|e| Error::Sparql(e.to_string()))?;
-    }
-    let mut prepared = evaluator
+    let mut prepared = evaluator()?
         .parse_query(sparql)
         .map_err(|e| Error::Sparql(format!("{e}; correct the query syntax")))?;
     match scope {

@@ -1,6 +1,7 @@
 //! The command line: `flexasm <command>`.
 
 mod run;
+mod serve;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -121,6 +122,8 @@ enum Command {
     },
     /// Batch: import, validate and export each input (files or directories); a summary at the end.
     Run(run::RunArgs),
+    /// Serve the knowledge base over HTTP: SPARQL 1.1 Protocol, Graph Store, the pipeline API.
+    Serve(serve::ServeArgs),
     /// Print the assembly_base ontology (RDF/XML as written, or generated Turtle).
     Ontology {
         /// Output syntax.
@@ -380,6 +383,7 @@ fn execute(cli: Cli) -> Result<i32> {
             }
         }
         Command::Run(args) => run::run(&kb, args),
+        Command::Serve(args) => serve::serve(kb, args),
         Command::Ontology { format, output } => {
             let bytes = match ExportFormat::from(format) {
                 ExportFormat::RdfXml => ontology::ASSEMBLY_BASE_OWL.as_bytes().to_vec(),
@@ -429,10 +433,7 @@ pub fn interpret_checked(
 )> {
     flexasm::plan::plan_assembly(kb, graph)?;
     let cell = flexasm::interpret::Cell::with_arms(arms);
-    let seq = flexasm::interpret::interpret(kb, graph, &cell)?;
-    let view = flexasm::interpret::load(kb, graph)?;
-    let violations = flexasm::interpret::checks::check(&seq, &view.grounded, &view.delivered());
-    Ok((seq, violations))
+    flexasm::interpret::interpret_checked(kb, graph, &cell)
 }
 
 /// Prints a plan's action table in the thesis's columns.

@@ -75,7 +75,8 @@ pub struct Report {
     pub stop: Option<Stop>,
 }
 
-fn describe(c: &Command) -> String {
+/// A command in words, e.g. `Insert left 02-PLATE-01:1 → 01-BASE:1` (reports and job status).
+pub fn describe(c: &Command) -> String {
     let mut s = format!("{} {}", c.kind.name(), c.arm);
     if let Some(t) = &c.part {
         s.push(' ');

@@ -55,7 +55,25 @@ pub struct LoadedDocument {
 ///
 /// Fails on any document problem or modelling-rule error; warnings are returned.
 pub fn load_document(path: &Path) -> Result<LoadedDocument> {
-    let (assembly, analysis, findings) = lint_document(path)?;
+    checked(lint_document(path)?, path)
+}
+
+/// [`load_document`] for document text already in memory (an HTTP request body); `file` only
+/// names the source in errors.
+pub fn load_document_text(
+    text: &str,
+    syntax: parse::Syntax,
+    file: &Path,
+) -> Result<LoadedDocument> {
+    let doc = parse::parse_document(text, syntax, file)?;
+    checked(resolve_and_lint(&doc, file)?, file)
+}
+
+/// Turns modelling-rule errors into a document error; keeps the warnings.
+fn checked(
+    (assembly, analysis, findings): (Assembly, Analysis, Vec<lint::Finding>),
+    path: &Path,
+) -> Result<LoadedDocument> {
     let problems: Vec<Problem> = lint::errors(&findings)
         .map(|f| {
             let place = f
@@ -90,8 +108,15 @@ pub fn load_document(path: &Path) -> Result<LoadedDocument> {
 /// Fails only on problems that stop the model from being resolved; rule findings, errors
 /// included, are returned for `flexasm lint` to report.
 pub fn lint_document(path: &Path) -> Result<(Assembly, Analysis, Vec<lint::Finding>)> {
-    let doc = parse::read_document(path)?;
-    let assembly = resolve::resolve(&doc).map_err(|problems| Error::Document {
+    resolve_and_lint(&parse::read_document(path)?, path)
+}
+
+/// Resolves, analyses and lints a parsed document.
+fn resolve_and_lint(
+    doc: &document::Document,
+    path: &Path,
+) -> Result<(Assembly, Analysis, Vec<lint::Finding>)> {
+    let assembly = resolve::resolve(doc).map_err(|problems| Error::Document {
         file: path.to_path_buf(),
         problems,
     })?;

@@ -30,12 +30,23 @@ pub fn rdf_format(path: &Path) -> Option<RdfFormat> {
 /// Parses an RDF file into triples of its default graph.
 pub fn read_triples(path: &Path, format: RdfFormat) -> Result<Vec<Triple>> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    let base = format!("file://{}", path.display());
+    parse_triples(&bytes, format, &format!("file://{}", path.display()), path)
+}
+
+/// Parses RDF bytes (a file's or a request body's) against base IRI `base`; `path` only names
+/// the source in errors. Every triple is parsed before any is returned, so a syntax error late
+/// in the input leaves nothing half-read.
+pub fn parse_triples(
+    bytes: &[u8],
+    format: RdfFormat,
+    base: &str,
+    path: &Path,
+) -> Result<Vec<Triple>> {
     let parser = RdfParser::from_format(format)
         .with_base_iri(base)
         .map_err(|e| Error::Usage(e.to_string()))?;
     parser
-        .for_slice(&bytes)
+        .for_slice(bytes)
         .map(|q| {
             q.map(Triple::from).map_err(|e| Error::Rdf {
                 file: path.to_path_buf(),
@@ -165,7 +176,17 @@ pub fn import_rdf(
     format: RdfFormat,
     replace: bool,
 ) -> Result<AssemblySummary> {
-    let triples = read_triples(path, format)?;
+    import_triples(kb, path, read_triples(path, format)?, replace)
+}
+
+/// Imports parsed triples as one assembly graph, atomically; `path` only names the source in
+/// errors.
+pub fn import_triples(
+    kb: &KnowledgeBase,
+    path: &Path,
+    triples: Vec<Triple>,
+    replace: bool,
+) -> Result<AssemblySummary> {
     let (graph, data) = prepare(path, triples)?;
     let quads: Vec<Quad> = data
         .into_iter()

@@ -185,6 +185,16 @@ pub fn load(kb: &KnowledgeBase, graph: &NamedNode) -> Result<PlanView> {
 
 /// Interprets the stored plan of `graph` for `cell`, and writes the skill sequence back.
 pub fn interpret(kb: &KnowledgeBase, graph: &NamedNode, cell: &Cell) -> Result<SkillSequence> {
+    interpret_checked(kb, graph, cell).map(|(seq, _)| seq)
+}
+
+/// [`interpret`], then the experts' checks (Sec. 7.2) on the result, from the same reading of
+/// the plan: the CLI and the HTTP API both report the violations next to the skill table.
+pub fn interpret_checked(
+    kb: &KnowledgeBase,
+    graph: &NamedNode,
+    cell: &Cell,
+) -> Result<(SkillSequence, Vec<checks::Violation>)> {
     let view = load(kb, graph)?;
     let skills = algorithm::interpret(&view, cell, view.strategy == "block-world")?;
     let seq = SkillSequence {
@@ -192,7 +202,8 @@ pub fn interpret(kb: &KnowledgeBase, graph: &NamedNode, cell: &Cell) -> Result<S
         skills,
     };
     write(kb, graph, &seq)?;
-    Ok(seq)
+    let violations = checks::check(&seq, &view.grounded, &view.delivered());
+    Ok((seq, violations))
 }
 
 /// Replaces the skill sequence (and the cell) stored in `graph` with `seq`.

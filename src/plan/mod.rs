@@ -165,14 +165,32 @@ pub const COLUMNS: [&str; 7] = [
 
 /// One action as table cells (`yes`/`no` flags, as the thesis prints them).
 pub fn cells(a: &Action) -> [String; 7] {
+    row(
+        a.index,
+        &a.parent,
+        &a.child,
+        [a.undo, a.presat, a.screw],
+        &a.snapshot,
+    )
+}
+
+/// Table cells of an action given by its columns (`flags`: undo, presat, screw), for actions
+/// read back from the store (`GET /assemblies/{id}/plan`) as well as derived ones.
+pub fn row(
+    index: usize,
+    parent: &str,
+    child: &str,
+    flags: [bool; 3],
+    snapshot: &str,
+) -> [String; 7] {
     let yn = |b: bool| if b { "yes" } else { "no" }.to_string();
     [
-        a.index.to_string(),
-        a.parent.clone(),
-        a.child.clone(),
-        yn(a.undo),
-        yn(a.presat),
-        yn(a.screw),
-        a.snapshot.clone(),
+        index.to_string(),
+        parent.to_string(),
+        child.to_string(),
+        yn(flags[0]),
+        yn(flags[1]),
+        yn(flags[2]),
+        snapshot.to_string(),
     ]
 }

@@ -156,15 +156,42 @@ impl KnowledgeBase {
 
     /// The triples of one graph.
     pub fn graph_triples(&self, graph: &NamedNode) -> Result<Vec<Triple>> {
+        self.triples_in(GraphNameRef::NamedNode(graph.as_ref()))
+    }
+
+    /// The triples of one graph, the default graph included.
+    pub fn triples_in(&self, graph: GraphNameRef<'_>) -> Result<Vec<Triple>> {
         self.store
-            .quads_for_pattern(
-                None,
-                None,
-                None,
-                Some(GraphNameRef::NamedNode(graph.as_ref())),
-            )
+            .quads_for_pattern(None, None, None, Some(graph))
             .map(|q| Ok(Triple::from(q?)))
             .collect()
+    }
+
+    /// Writes `triples` into one graph (the default graph or a named one, created if absent) in
+    /// one transaction, replacing what it held (`replace`) or adding to it. Returns whether the
+    /// graph existed before (the default graph always does).
+    pub fn put_triples(
+        &self,
+        graph: GraphNameRef<'_>,
+        triples: &[Triple],
+        replace: bool,
+    ) -> Result<bool> {
+        let mut tx = self.store.start_transaction()?;
+        let existed = match graph {
+            GraphNameRef::NamedNode(n) => tx.contains_named_graph(n)?,
+            _ => true,
+        };
+        if replace {
+            tx.clear_graph(graph)?;
+        }
+        if let GraphNameRef::NamedNode(n) = graph {
+            tx.insert_named_graph(n);
+        }
+        for t in triples {
+            tx.insert(t.as_ref().in_graph(graph));
+        }
+        tx.commit()?;
+        Ok(existed)
     }
 
     /// Counts what one assembly graph holds.
