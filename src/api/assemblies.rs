@@ -344,10 +344,11 @@ fn plan_json(id: &str, rows: Vec<[String; 7]>) -> Value {
     out
 }
 
-/// Planning errors about the assembly's data (no snapshots, an unknown strategy) are 422.
+/// Errors about the assembly's data (no snapshots, an unknown strategy, a plan the cell's arms
+/// cannot carry out) are 422.
 fn step_error(step: &str, graph: &NamedNode, e: Error) -> ApiError {
     match e {
-        Error::Store(m) => ApiError::new(
+        Error::Store(m) | Error::Usage(m) => ApiError::new(
             Kind::Unprocessable,
             format!("{step} <{}>: {m}", graph.as_str()),
         ),

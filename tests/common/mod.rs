@@ -1,0 +1,2 @@
+//! Helpers shared by the HTTP API tests.
+pub mod server;
