@@ -1,22 +1,25 @@
 //! Load on the SPARQL endpoint: 64 concurrent clients, 1 000 planner queries each, against a
 //! server in this process holding the BDU, and the same queries run in-process for the ratio.
 //!
-//! `cargo bench --bench http_load` prints throughput, p50/p99 latency and errors (which must be
-//! zero). The queries are the five `queries/plan/*.rq` SELECTs that `src/plan/load.rs` runs,
+//! `cargo bench --bench http_load` prints, per run, wall-clock throughput, CPU time per query
+//! (user + system of the whole process, from /proc/self/stat: steadier than wall time when other
+//! work shares the machine), p50/p99 latency and errors (which must be zero; the bench fails
+//! otherwise). The queries are the five `queries/plan/*.rq` SELECTs that `src/plan/load.rs` runs,
 //! bound to the assembly's graph as the planner binds them (`default-graph-uri` over HTTP,
 //! `KnowledgeBase::query_graph` in-process), cycled by every client. Each client is a thread with
-//! its own keep-alive connection (ureq). Results are requested as SPARQL JSON; the first round
-//! of every client is parsed and its row counts compared with the in-process ones.
+//! its own keep-alive connection (ureq), asking for SPARQL JSON; the first round of every client
+//! is parsed and its row counts compared with the in-process ones.
 //!
-//! In-process figures: the same 64 000 queries, executed and their solutions collected (what the
-//! planner does), on 2 threads (the machine's cores) and on 64 threads, and once more with the
-//! results also serialised to SPARQL JSON (the server's share of the work that is not HTTP).
+//! Runs, interleaved so that a change of load shows as a difference between the in-process runs:
+//! in-process on 2 threads (the machine's cores), HTTP, in-process on 64 threads, in-process with
+//! the results also serialised to SPARQL JSON (the server's non-HTTP share of the work), and
+//! HTTP with `ASK {}` (the cost of a request itself: server and client together). The client
+//! threads run in this process, so the HTTP runs' CPU includes the clients'.
 //!
 //! `FLEXASM_BENCH_CLIENTS` and `FLEXASM_BENCH_QUERIES` change 64 and 1 000.
 
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use flexasm::api::{self, AppState, Config};
@@ -44,20 +47,41 @@ fn env(name: &str, default: usize) -> usize {
         .unwrap_or(default)
 }
 
+/// CPU seconds (user + system) this process has used so far, all threads included.
+fn cpu_seconds() -> f64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    // Fields after the command name (which is in parentheses and may hold spaces).
+    let rest = stat.rsplit_once(')').map(|(_, r)| r).unwrap_or("");
+    let f: Vec<f64> = rest
+        .split_whitespace()
+        .map(|x| x.parse().unwrap_or(0.0))
+        .collect();
+    // utime and stime are fields 14 and 15 of the line, 12 and 13 after the name; clock ticks
+    // are 100 per second on Linux.
+    (f.get(11).copied().unwrap_or(0.0) + f.get(12).copied().unwrap_or(0.0)) / 100.0
+}
+
+/// Wall-clock queries per second and CPU microseconds per query of `f`, which runs `n` queries.
+fn measure(n: usize, f: impl FnOnce()) -> (f64, f64, f64) {
+    let (t, c) = (Instant::now(), cpu_seconds());
+    f();
+    let (wall, cpu) = (t.elapsed().as_secs_f64(), cpu_seconds() - c);
+    (wall, n as f64 / wall, cpu / n as f64 * 1e6)
+}
+
 fn percentile(sorted: &[Duration], p: f64) -> Duration {
     sorted[((sorted.len() - 1) as f64 * p).round() as usize]
 }
 
-/// Runs `total` queries on `threads` threads in-process; returns queries per second.
+/// Runs `total` queries on `threads` threads in-process.
 fn in_process(
-    kb: &Arc<KnowledgeBase>,
+    kb: &KnowledgeBase,
     graph: &oxigraph::model::NamedNode,
     threads: usize,
     total: usize,
     serialise: bool,
-) -> f64 {
+) {
     let next = AtomicUsize::new(0);
-    let start = Instant::now();
     std::thread::scope(|scope| {
         for _ in 0..threads {
             scope.spawn(|| loop {
@@ -65,8 +89,7 @@ fn in_process(
                 if i >= total {
                     break;
                 }
-                let q = QUERIES[i % QUERIES.len()].1;
-                let results = kb.query_graph(q, graph).unwrap();
+                let results = kb.query_graph(QUERIES[i % QUERIES.len()].1, graph).unwrap();
                 if serialise {
                     let QueryResults::Solutions(s) = results else {
                         panic!("a SELECT")
@@ -86,7 +109,71 @@ fn in_process(
             });
         }
     });
-    total as f64 / start.elapsed().as_secs_f64()
+}
+
+/// `clients` threads, each with its own keep-alive connection, `per_client` requests each,
+/// cycling through `urls`; the first round of each client is checked against `rows` (if
+/// given). Returns the sorted latencies and the number of errors.
+fn http_load(
+    urls: &[String],
+    rows: Option<&[usize]>,
+    clients: usize,
+    per_client: usize,
+) -> (Vec<Duration>, usize) {
+    let errors = AtomicUsize::new(0);
+    let mut latencies: Vec<Duration> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..clients)
+            .map(|c| {
+                let errors = &errors;
+                scope.spawn(move || {
+                    let agent = ureq::Agent::new_with_config(
+                        ureq::Agent::config_builder()
+                            .http_status_as_error(false)
+                            .timeout_global(Some(Duration::from_secs(60)))
+                            .build(),
+                    );
+                    let mut lat = Vec::with_capacity(per_client);
+                    for i in 0..per_client {
+                        // Clients start at different queries, so all of them are in flight.
+                        let k = (c + i) % urls.len();
+                        let t = Instant::now();
+                        let response = agent
+                            .get(&urls[k])
+                            .header("Accept", "application/sparql-results+json")
+                            .call();
+                        let ok = match response {
+                            Ok(mut r) if r.status() == 200 => match r.body_mut().read_to_vec() {
+                                Ok(body) => match rows {
+                                    Some(rows) if i < urls.len() => {
+                                        serde_json::from_slice::<serde_json::Value>(&body)
+                                            .ok()
+                                            .and_then(|v| {
+                                                v["results"]["bindings"].as_array().map(Vec::len)
+                                            })
+                                            == Some(rows[k])
+                                    }
+                                    _ => !body.is_empty(),
+                                },
+                                Err(_) => false,
+                            },
+                            _ => false,
+                        };
+                        lat.push(t.elapsed());
+                        if !ok {
+                            errors.fetch_add(1, Ordering::Relaxed);
+                        }
+                    }
+                    lat
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().unwrap())
+            .collect()
+    });
+    latencies.sort();
+    (latencies, errors.into_inner())
 }
 
 fn main() {
@@ -96,7 +183,7 @@ fn main() {
     let bdu = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/thesis/bdu.json");
 
     // In-process reference on its own store (same import, same queries).
-    let kb = Arc::new(KnowledgeBase::new().unwrap());
+    let kb = KnowledgeBase::new().unwrap();
     let summary = flexasm::import::import_path(&kb, &bdu, false).unwrap();
     let graph = kb.resolve_assembly(&summary.graph).unwrap();
     let rows: Vec<usize> = QUERIES
@@ -104,9 +191,6 @@ fn main() {
         .map(|(_, q)| solutions(kb.query_graph(q, &graph).unwrap()).unwrap().len())
         .collect();
     in_process(&kb, &graph, 2, 2_000, false); // warm-up
-    let local_2 = in_process(&kb, &graph, 2, total, false);
-    let local_64 = in_process(&kb, &graph, 64, total, false);
-    let local_json = in_process(&kb, &graph, 2, total, true);
 
     // The server, on tokio's default multi-thread runtime (one worker per core).
     let state = AppState::new(KnowledgeBase::new().unwrap(), Config::default());
@@ -140,95 +224,73 @@ fn main() {
             )
         })
         .collect();
+    let ask = vec![format!("http://{addr}/sparql?query={}", enc("ASK {}"))];
 
-    let errors = AtomicUsize::new(0);
-    let start = Instant::now();
-    let mut latencies: Vec<Duration> = std::thread::scope(|scope| {
-        let handles: Vec<_> = (0..clients)
-            .map(|c| {
-                let (urls, rows, errors) = (&urls, &rows, &errors);
-                scope.spawn(move || {
-                    let agent = ureq::Agent::new_with_config(
-                        ureq::Agent::config_builder()
-                            .http_status_as_error(false)
-                            .timeout_global(Some(Duration::from_secs(60)))
-                            .build(),
-                    );
-                    let mut lat = Vec::with_capacity(per_client);
-                    for i in 0..per_client {
-                        // Clients start at different queries, so all five are always in flight.
-                        let k = (c + i) % urls.len();
-                        let t = Instant::now();
-                        let ok = match agent
-                            .get(&urls[k])
-                            .header("Accept", "application/sparql-results+json")
-                            .call()
-                        {
-                            Ok(mut r) if r.status() == 200 => match r.body_mut().read_to_vec() {
-                                Ok(body) if i < urls.len() => {
-                                    serde_json::from_slice::<serde_json::Value>(&body)
-                                        .ok()
-                                        .and_then(|v| {
-                                            v["results"]["bindings"].as_array().map(Vec::len)
-                                        })
-                                        == Some(rows[k])
-                                }
-                                Ok(_) => true,
-                                Err(_) => false,
-                            },
-                            _ => false,
-                        };
-                        lat.push(t.elapsed());
-                        if !ok {
-                            errors.fetch_add(1, Ordering::Relaxed);
-                        }
-                    }
-                    lat
-                })
+    // Interleaved, so a change of load on the machine shows up as a difference between the
+    // two in-process runs.
+    let mut table = Vec::new();
+    let mut row = |name: String,
+                   (wall, qps, cpu): (f64, f64, f64),
+                   lat: Option<&[Duration]>,
+                   errors: usize| {
+        let ms = |p| {
+            lat.map_or(String::new(), |l| {
+                format!("{:.2}", percentile(l, p).as_secs_f64() * 1e3)
             })
-            .collect();
-        handles
-            .into_iter()
-            .flat_map(|h| h.join().unwrap())
-            .collect()
-    });
-    let elapsed = start.elapsed().as_secs_f64();
-    let _ = stop_tx.send(());
-    server.join().unwrap();
-    latencies.sort();
-    let http = total as f64 / elapsed;
-    let errors = errors.into_inner();
-    let best_local = local_2.max(local_64);
+        };
+        println!(
+            "| {name} | {total} | {wall:.2} | {qps:.0} | {cpu:.0} | {} | {} | {errors} |",
+            ms(0.5),
+            ms(0.99)
+        );
+        table.push((name, qps, cpu));
+    };
     println!(
-        "BDU ({} triples), {} planner queries ({}), rows per query {:?}",
+        "BDU ({} triples); {} planner queries ({}), rows {:?}; {clients} clients × {per_client}",
         summary.triples,
         QUERIES.len(),
         QUERIES.map(|(n, _)| n).join(", "),
         rows
     );
     println!();
-    println!("| run | queries | seconds | queries/s | p50 ms | p99 ms | errors |");
-    println!("|---|---:|---:|---:|---:|---:|---:|");
-    println!(
-        "| HTTP, {clients} clients × {per_client} | {total} | {elapsed:.2} | {http:.0} | {:.2} | {:.2} | {errors} |",
-        percentile(&latencies, 0.5).as_secs_f64() * 1e3,
-        percentile(&latencies, 0.99).as_secs_f64() * 1e3,
+    println!("| run | queries | seconds | queries/s | CPU µs/query | p50 ms | p99 ms | errors |");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|");
+    let m = measure(total, || in_process(&kb, &graph, 2, total, false));
+    row("in-process, 2 threads".into(), m, None, 0);
+    let mut result = (Vec::new(), 0);
+    let m = measure(total, || {
+        result = http_load(&urls, Some(&rows), clients, per_client)
+    });
+    let (latencies, errors) = result;
+    row(
+        format!("HTTP /sparql, {clients} clients"),
+        m,
+        Some(&latencies),
+        errors,
     );
-    println!(
-        "| in-process, 2 threads | {total} | {:.2} | {local_2:.0} | | | 0 |",
-        total as f64 / local_2
+    let m = measure(total, || in_process(&kb, &graph, 64, total, false));
+    row("in-process, 64 threads".into(), m, None, 0);
+    let m = measure(total, || in_process(&kb, &graph, 2, total, true));
+    row("in-process + JSON results, 2 threads".into(), m, None, 0);
+    let mut floor = (Vec::new(), 0);
+    let m = measure(total, || floor = http_load(&ask, None, clients, per_client));
+    row(
+        format!("HTTP `ASK {{}}` (server + client floor), {clients} clients"),
+        m,
+        Some(&floor.0),
+        floor.1,
     );
-    println!(
-        "| in-process, 64 threads | {total} | {:.2} | {local_64:.0} | | | 0 |",
-        total as f64 / local_64
-    );
-    println!("| in-process + JSON serialisation, 2 threads | {total} | {:.2} | {local_json:.0} | | | 0 |", total as f64 / local_json);
+    let _ = stop_tx.send(());
+    server.join().unwrap();
+
+    let qps = |i: usize| table[i].1;
+    let best_local = qps(0).max(qps(2));
     println!();
     println!(
-        "ratio HTTP / best in-process: {:.2} (goal ≥ 0.9: {}); HTTP / in-process with serialisation: {:.2}",
-        http / best_local,
-        if http / best_local >= 0.9 { "met" } else { "MISSED" },
-        http / local_json
+        "throughput ratio HTTP / best in-process: {:.2} (goal ≥ 0.9: {}); CPU per query in-process / HTTP (server and client both in this process): {:.2}",
+        qps(1) / best_local,
+        if qps(1) / best_local >= 0.9 { "met" } else { "MISSED" },
+        table[0].2 / table[1].2,
     );
-    assert_eq!(errors, 0, "the load run had errors");
+    assert_eq!(errors + floor.1, 0, "the load run had errors");
 }
