@@ -15,7 +15,7 @@
 //! | [`jobs`] | `/assemblies/{id}/execute`, `/jobs/{id}` |
 //! | [`events`] | `/events` (server-sent events) |
 //! | [`openapi`] | `/openapi.json` |
-//! | [`problem`], [`request`], [`negotiate`] | errors, request parsing, `Accept` |
+//! | [`problem`], [`request`], [`negotiate`], [`results_json`] | errors, request parsing, `Accept`, SELECT results as JSON |
 //!
 //! Reads are open. Raw writes (SPARQL Update, Graph Store PUT/POST/DELETE, replacing an
 //! assembly) need the `--update-token`; the domain API's own writes (import of a new assembly,
@@ -29,6 +29,7 @@ pub mod negotiate;
 pub mod openapi;
 pub mod problem;
 pub mod request;
+pub mod results_json;
 pub mod sparql;
 
 use std::collections::{BTreeMap, HashMap};

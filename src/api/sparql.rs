@@ -13,13 +13,14 @@ use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Response};
 use oxigraph::io::RdfSerializer;
 use oxigraph::model::{GraphName, NamedOrBlankNode};
-use oxigraph::sparql::results::QueryResultsSerializer;
+use oxigraph::sparql::results::{QueryResultsFormat, QueryResultsSerializer};
 use oxigraph::sparql::{CancellationToken, PreparedSparqlQuery, QueryResults};
 use serde_json::json;
 
 use super::negotiate::{choose, GRAPH_OFFERS, RESULT_OFFERS};
 use super::problem::{ApiError, Kind};
 use super::request::{content_type, query_params, require_token, unsupported, utf8, Body, Params};
+use super::results_json;
 use super::AppState;
 use crate::ontology::PREFIXES;
 use crate::query::evaluator;
@@ -143,6 +144,14 @@ fn evaluate(
         }
         QueryResults::Solutions(solutions) => {
             let (media, format) = choose(accept, &RESULT_OFFERS, "SELECT results")?;
+            if format == QueryResultsFormat::Json {
+                results_json::start(&mut out, solutions.variables());
+                for (i, solution) in solutions.enumerate() {
+                    results_json::solution(&mut out, &solution.map_err(failed)?, i == 0);
+                }
+                results_json::finish(&mut out);
+                return Ok((media, out));
+            }
             let mut ser = QueryResultsSerializer::from_format(format)
                 .serialize_solutions_to_writer(&mut out, solutions.variables().to_vec())
                 .map_err(io_error)?;
