@@ -12,9 +12,10 @@
 //!
 //! Runs, interleaved so that a change of load shows as a difference between the in-process runs:
 //! in-process on 2 threads (the machine's cores), HTTP, in-process on 64 threads, in-process with
-//! the results also serialised to SPARQL JSON (the server's non-HTTP share of the work), and
-//! HTTP with `ASK {}` (the cost of a request itself: server and client together). The client
-//! threads run in this process, so the HTTP runs' CPU includes the clients'.
+//! the results also serialised to SPARQL JSON as the server does (its non-HTTP share of the
+//! work), and HTTP with `ASK {}` (the cost of a request itself). The client threads run in this
+//! process; each reads its own CPU time (/proc/thread-self/stat), so the HTTP rows split the
+//! process's CPU into the server's and the clients'.
 //!
 //! `FLEXASM_BENCH_CLIENTS` and `FLEXASM_BENCH_QUERIES` change 64 and 1 000.
 
@@ -22,10 +23,9 @@ use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
-use flexasm::api::{self, AppState, Config};
+use flexasm::api::{self, results_json, AppState, Config};
 use flexasm::store::rows::solutions;
 use flexasm::KnowledgeBase;
-use oxigraph::sparql::results::{QueryResultsFormat, QueryResultsSerializer};
 use oxigraph::sparql::QueryResults;
 
 /// The queries `src/plan/load.rs` runs, in its order.
@@ -49,7 +49,16 @@ fn env(name: &str, default: usize) -> usize {
 
 /// CPU seconds (user + system) this process has used so far, all threads included.
 fn cpu_seconds() -> f64 {
-    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    proc_cpu("/proc/self/stat")
+}
+
+/// CPU seconds the calling thread has used so far.
+fn thread_cpu_seconds() -> f64 {
+    proc_cpu("/proc/thread-self/stat")
+}
+
+fn proc_cpu(file: &str) -> f64 {
+    let stat = std::fs::read_to_string(file).unwrap_or_default();
     // Fields after the command name (which is in parentheses and may hold spaces).
     let rest = stat.rsplit_once(')').map(|(_, r)| r).unwrap_or("");
     let f: Vec<f64> = rest
@@ -91,17 +100,16 @@ fn in_process(
                 }
                 let results = kb.query_graph(QUERIES[i % QUERIES.len()].1, graph).unwrap();
                 if serialise {
+                    // What the server does with SELECT results for a JSON client.
                     let QueryResults::Solutions(s) = results else {
                         panic!("a SELECT")
                     };
                     let mut out = Vec::new();
-                    let mut ser = QueryResultsSerializer::from_format(QueryResultsFormat::Json)
-                        .serialize_solutions_to_writer(&mut out, s.variables().to_vec())
-                        .unwrap();
-                    for row in s {
-                        ser.serialize(&row.unwrap()).unwrap();
+                    results_json::start(&mut out, s.variables());
+                    for (k, row) in s.enumerate() {
+                        results_json::solution(&mut out, &row.unwrap(), k == 0);
                     }
-                    ser.finish().unwrap();
+                    results_json::finish(&mut out);
                     std::hint::black_box(out);
                 } else {
                     std::hint::black_box(solutions(results).unwrap());
@@ -113,19 +121,22 @@ fn in_process(
 
 /// `clients` threads, each with its own keep-alive connection, `per_client` requests each,
 /// cycling through `urls`; the first round of each client is checked against `rows` (if
-/// given). Returns the sorted latencies and the number of errors.
+/// given). Returns the sorted latencies, the number of errors and the client threads' CPU
+/// seconds (so the server's share of the process's CPU can be told apart).
 fn http_load(
     urls: &[String],
     rows: Option<&[usize]>,
     clients: usize,
     per_client: usize,
-) -> (Vec<Duration>, usize) {
+) -> (Vec<Duration>, usize, f64) {
     let errors = AtomicUsize::new(0);
+    let client_cpu = std::sync::Mutex::new(0.0);
     let mut latencies: Vec<Duration> = std::thread::scope(|scope| {
         let handles: Vec<_> = (0..clients)
             .map(|c| {
-                let errors = &errors;
+                let (errors, client_cpu) = (&errors, &client_cpu);
                 scope.spawn(move || {
+                    let cpu_start = thread_cpu_seconds();
                     let agent = ureq::Agent::new_with_config(
                         ureq::Agent::config_builder()
                             .http_status_as_error(false)
@@ -163,6 +174,7 @@ fn http_load(
                             errors.fetch_add(1, Ordering::Relaxed);
                         }
                     }
+                    *client_cpu.lock().unwrap() += thread_cpu_seconds() - cpu_start;
                     lat
                 })
             })
@@ -173,7 +185,11 @@ fn http_load(
             .collect()
     });
     latencies.sort();
-    (latencies, errors.into_inner())
+    (
+        latencies,
+        errors.into_inner(),
+        client_cpu.into_inner().unwrap(),
+    )
 }
 
 fn main() {
@@ -231,19 +247,22 @@ fn main() {
     let mut table = Vec::new();
     let mut row = |name: String,
                    (wall, qps, cpu): (f64, f64, f64),
-                   lat: Option<&[Duration]>,
-                   errors: usize| {
+                   http: Option<&(Vec<Duration>, usize, f64)>| {
         let ms = |p| {
-            lat.map_or(String::new(), |l| {
-                format!("{:.2}", percentile(l, p).as_secs_f64() * 1e3)
+            http.map_or(String::new(), |h| {
+                format!("{:.2}", percentile(&h.0, p).as_secs_f64() * 1e3)
             })
         };
+        let clients_us = http.map(|h| h.2 / total as f64 * 1e6);
+        let server_us = cpu - clients_us.unwrap_or(0.0);
         println!(
-            "| {name} | {total} | {wall:.2} | {qps:.0} | {cpu:.0} | {} | {} | {errors} |",
+            "| {name} | {total} | {wall:.2} | {qps:.0} | {cpu:.0} | {server_us:.0} | {} | {} | {} | {} |",
+            clients_us.map_or(String::new(), |c| format!("{c:.0}")),
             ms(0.5),
-            ms(0.99)
+            ms(0.99),
+            http.map_or(0, |h| h.1)
         );
-        table.push((name, qps, cpu));
+        table.push((name, qps, cpu, server_us));
     };
     println!(
         "BDU ({} triples); {} planner queries ({}), rows {:?}; {clients} clients × {per_client}",
@@ -253,32 +272,29 @@ fn main() {
         rows
     );
     println!();
-    println!("| run | queries | seconds | queries/s | CPU µs/query | p50 ms | p99 ms | errors |");
-    println!("|---|---:|---:|---:|---:|---:|---:|---:|");
+    println!("| run | queries | seconds | queries/s | CPU µs/query | of which server/in-process | of which clients | p50 ms | p99 ms | errors |");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     let m = measure(total, || in_process(&kb, &graph, 2, total, false));
-    row("in-process, 2 threads".into(), m, None, 0);
-    let mut result = (Vec::new(), 0);
+    row("in-process, 2 threads".into(), m, None);
+    let mut planner = (Vec::new(), 0, 0.0);
     let m = measure(total, || {
-        result = http_load(&urls, Some(&rows), clients, per_client)
+        planner = http_load(&urls, Some(&rows), clients, per_client)
     });
-    let (latencies, errors) = result;
     row(
         format!("HTTP /sparql, {clients} clients"),
         m,
-        Some(&latencies),
-        errors,
+        Some(&planner),
     );
     let m = measure(total, || in_process(&kb, &graph, 64, total, false));
-    row("in-process, 64 threads".into(), m, None, 0);
+    row("in-process, 64 threads".into(), m, None);
     let m = measure(total, || in_process(&kb, &graph, 2, total, true));
-    row("in-process + JSON results, 2 threads".into(), m, None, 0);
-    let mut floor = (Vec::new(), 0);
+    row("in-process + JSON results, 2 threads".into(), m, None);
+    let mut floor = (Vec::new(), 0, 0.0);
     let m = measure(total, || floor = http_load(&ask, None, clients, per_client));
     row(
-        format!("HTTP `ASK {{}}` (server + client floor), {clients} clients"),
+        format!("HTTP `ASK {{}}` (cost of a request), {clients} clients"),
         m,
-        Some(&floor.0),
-        floor.1,
+        Some(&floor),
     );
     let _ = stop_tx.send(());
     server.join().unwrap();
@@ -287,10 +303,11 @@ fn main() {
     let best_local = qps(0).max(qps(2));
     println!();
     println!(
-        "throughput ratio HTTP / best in-process: {:.2} (goal ≥ 0.9: {}); CPU per query in-process / HTTP (server and client both in this process): {:.2}",
+        "throughput ratio HTTP / best in-process: {:.2} (goal ≥ 0.9: {}); server CPU per query / in-process: {:.2}",
         qps(1) / best_local,
         if qps(1) / best_local >= 0.9 { "met" } else { "MISSED" },
-        table[0].2 / table[1].2,
+        table[1].3 / table[0].2,
     );
+    let errors = planner.1;
     assert_eq!(errors + floor.1, 0, "the load run had errors");
 }

@@ -332,6 +332,7 @@ fn bad_requests_of_every_kind_are_problems_and_the_server_keeps_serving() {
         ),
     ];
     let mut kinds = std::collections::BTreeSet::new();
+    let n = cases.len();
     for (method, path, headers, body, status, slug) in cases {
         let a = s.call(method, &path, &headers, body);
         let p = std::panic::catch_unwind(|| a.problem(status, slug))
@@ -340,6 +341,10 @@ fn bad_requests_of_every_kind_are_problems_and_the_server_keeps_serving() {
         kinds.insert(slug);
     }
     assert!(kinds.len() >= 15, "{} kinds: {kinds:?}", kinds.len());
+    eprintln!(
+        "{n} bad requests of {} kinds answered as problems",
+        kinds.len()
+    );
     assert_eq!(s.quads(), before, "no refused request wrote anything");
     // Still serving, reads and writes alike.
     assert_eq!(s.get("/health").json()["status"], "ok");
@@ -502,4 +507,55 @@ fn jobs_are_bounded_report_progress_and_fail_with_reasons() {
         "{error}"
     );
     assert!(!failed["state_at_stop"].as_array().unwrap().is_empty());
+}
+
+#[test]
+fn an_interpretation_failing_the_checks_is_not_executed() {
+    let s = Server::start(Config::default());
+    s.prepare("thesis/switch.json");
+    let graph = "https://flexasm.org/kb/switch";
+    // The switch's interpretation passes the checks; mark it as failing one, as a broken
+    // interpretation would (the checks themselves are tested in tests/dispatch.rs).
+    {
+        let mut records = s.state.records();
+        let record = records.get_mut(graph).unwrap();
+        let mut i = (**record.interpretation.as_ref().unwrap()).clone();
+        i.violations.push(flexasm::interpret::checks::Violation {
+            skill: 2,
+            check: flexasm::interpret::checks::NOT_GRASPED,
+            message: "Insert of a part no arm holds".into(),
+        });
+        record.interpretation = Some(Arc::new(i));
+    }
+    let p = s
+        .call("POST", "/assemblies/switch/execute", &[], None)
+        .problem(409, "checks-failed");
+    assert!(p["detail"].as_str().unwrap().contains("skill 2"), "{p}");
+    assert_eq!(s.state.jobs().active(), 0, "no job was started");
+    // Interpreting again replaces it, and then it runs.
+    s.call("POST", "/assemblies/switch/interpret", &[], None);
+    let job = s
+        .call("POST", "/assemblies/switch/execute", &[], None)
+        .json()["job"]
+        .as_u64()
+        .unwrap();
+    assert_eq!(s.wait_job(job)["state"], "done");
+}
+
+#[test]
+fn updates_are_refused_when_the_server_has_no_token() {
+    let s = Server::start(Config::default());
+    for (method, path, ct) in [
+        ("POST", "/update".to_string(), "application/sparql-update"),
+        (
+            "PUT",
+            format!("/store?graph={}", encode("http://example.org/g")),
+            "text/turtle",
+        ),
+        ("DELETE", "/store?default".to_string(), "text/turtle"),
+    ] {
+        let body = (method != "DELETE").then(|| b"<http://a> <http://b> <http://c> .".to_vec());
+        s.call(method, &path, &[("Content-Type", ct), AUTH], body)
+            .problem(403, "updates-disabled");
+    }
 }

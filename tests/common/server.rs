@@ -16,6 +16,8 @@ use ureq::http;
 pub struct Server {
     /// `http://127.0.0.1:<port>`
     pub base: String,
+    /// The server's state, shared with it (for tests that arrange what HTTP cannot reach).
+    pub state: AppState,
     shutdown: Option<tokio::sync::oneshot::Sender<()>>,
     thread: Option<std::thread::JoinHandle<()>>,
     agent: ureq::Agent,
@@ -78,6 +80,7 @@ impl Server {
 
     pub fn with_backends(config: Config, backends: Backends) -> Server {
         let state = AppState::with_backends(KnowledgeBase::new().unwrap(), config, backends);
+        let shared = state.clone();
         let (tx, rx) = tokio::sync::oneshot::channel::<()>();
         let (addr_tx, addr_rx) = std::sync::mpsc::channel::<SocketAddr>();
         let thread = std::thread::spawn(move || {
@@ -106,6 +109,7 @@ impl Server {
         );
         Server {
             base: format!("http://{addr}"),
+            state: shared,
             shutdown: Some(tx),
             thread: Some(thread),
             agent,
