@@ -41,16 +41,7 @@ use serde_json::{json, Value};
 const SIZES: [usize; 3] = [100, 1_000, 10_000];
 
 /// The queries `src/plan/load.rs` runs, in its order.
-const QUERIES: [(&str, &str); 5] = [
-    ("snapshots", include_str!("../queries/plan/snapshots.rq")),
-    ("parts", include_str!("../queries/plan/parts.rq")),
-    (
-        "connections",
-        include_str!("../queries/plan/connections.rq"),
-    ),
-    ("grounded", include_str!("../queries/plan/grounded.rq")),
-    ("contacts", include_str!("../queries/plan/contacts.rq")),
-];
+const QUERIES: [(&str, &str); 5] = plan::QUERIES;
 
 /// SPARQL queries per `plan::derive` call: the queries `load.rs` includes.
 fn queries_per_plan() -> usize {

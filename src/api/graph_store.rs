@@ -12,13 +12,15 @@ use std::path::Path;
 
 use axum::extract::{RawQuery, State};
 use axum::http::{header, HeaderMap, StatusCode};
-use axum::response::{IntoResponse, Response};
+use axum::response::Response;
 use oxigraph::model::{GraphNameRef, NamedNode, Triple};
 use serde_json::json;
 
-use super::negotiate::{choose, rdf_input, GRAPH_OFFERS, RDF_INPUTS};
+use super::negotiate::{choose, rdf_input, represented, GRAPH_OFFERS, RDF_INPUTS};
 use super::problem::{ApiError, Kind};
-use super::request::{content_type, graph_iri, query_params, require_token, unsupported, Body};
+use super::request::{
+    content_type, graph_iri, query_params, require_token, unsupported, written, Body,
+};
 use super::AppState;
 use crate::import::rdf;
 use crate::ontology::{self, Schema};
@@ -120,12 +122,7 @@ pub async fn get(
             Ok(ontology::serialize_sorted(triples, format, &[])?)
         })
         .await?;
-    Ok((
-        StatusCode::OK,
-        [(header::CONTENT_TYPE, media), (header::VARY, "Accept")],
-        body,
-    )
-        .into_response())
+    Ok(represented(media, body))
 }
 
 /// Parses the body and, for an assembly graph, checks it as an OWL import is checked.
@@ -214,7 +211,7 @@ async fn write(
     } else {
         StatusCode::NO_CONTENT
     };
-    Ok((status, [("x-flexasm-revision", revision.to_string())]).into_response())
+    Ok(written(status, revision))
 }
 
 /// `PUT /store`: replaces (or creates) the graph with the body. 201 if created, else 204.
@@ -271,9 +268,5 @@ pub async fn delete(
             ))
         })
         .await?;
-    Ok((
-        StatusCode::NO_CONTENT,
-        [("x-flexasm-revision", revision.to_string())],
-    )
-        .into_response())
+    Ok(written(StatusCode::NO_CONTENT, revision))
 }

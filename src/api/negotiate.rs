@@ -5,6 +5,8 @@
 //! or without q-values, so this is a real RFC 9110 §12.5.1 match: the offer with the highest
 //! quality wins, more specific ranges override wildcards, ties go to the server's order.
 
+use axum::http::{header, StatusCode};
+use axum::response::{IntoResponse, Response};
 use oxigraph::io::RdfFormat;
 use oxigraph::sparql::results::QueryResultsFormat;
 
@@ -49,6 +51,16 @@ pub fn rdf_input(media_type: &str) -> Option<RdfFormat> {
         .iter()
         .find(|(m, _)| *m == media_type)
         .map(|(_, f)| *f)
+}
+
+/// A `200` with the negotiated media type and `Vary: Accept` (caches must key on it).
+pub fn represented(media: &'static str, body: Vec<u8>) -> Response {
+    (
+        StatusCode::OK,
+        [(header::CONTENT_TYPE, media), (header::VARY, "Accept")],
+        body,
+    )
+        .into_response()
 }
 
 /// One media range of an `Accept` header.

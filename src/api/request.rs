@@ -4,6 +4,7 @@
 use axum::body::Bytes;
 use axum::extract::{FromRequest, Request};
 use axum::http::{header, HeaderMap, StatusCode};
+use axum::response::{IntoResponse, Response};
 use oxigraph::model::NamedNode;
 
 use super::problem::{ApiError, Kind};
@@ -183,6 +184,12 @@ impl FromRequest<AppState> for Body {
                 }
             })
     }
+}
+
+/// The answer to a successful write: `status`, and the store revision it made in
+/// `X-Flexasm-Revision` (the `id` of its event on `/events`).
+pub fn written(status: StatusCode, revision: u64) -> Response {
+    (status, [("x-flexasm-revision", revision.to_string())]).into_response()
 }
 
 /// Checks the update token for a write (`what` names it in the refusal).

@@ -10,16 +10,18 @@
 
 use axum::extract::{RawQuery, State};
 use axum::http::{header, HeaderMap, StatusCode};
-use axum::response::{IntoResponse, Response};
+use axum::response::Response;
 use oxigraph::io::RdfSerializer;
 use oxigraph::model::{GraphName, NamedOrBlankNode};
 use oxigraph::sparql::results::{QueryResultsFormat, QueryResultsSerializer};
 use oxigraph::sparql::{CancellationToken, PreparedSparqlQuery, QueryResults};
 use serde_json::json;
 
-use super::negotiate::{choose, GRAPH_OFFERS, RESULT_OFFERS};
+use super::negotiate::{choose, represented, GRAPH_OFFERS, RESULT_OFFERS};
 use super::problem::{ApiError, Kind};
-use super::request::{content_type, query_params, require_token, unsupported, utf8, Body, Params};
+use super::request::{
+    content_type, query_params, require_token, unsupported, utf8, written, Body, Params,
+};
 use super::results_json;
 use super::AppState;
 use crate::ontology::PREFIXES;
@@ -193,12 +195,7 @@ async fn run_query(
             evaluate(s, &text, &params, accept.as_deref(), token)
         })
         .await?;
-    Ok((
-        StatusCode::OK,
-        [(header::CONTENT_TYPE, media), (header::VARY, "Accept")],
-        body,
-    )
-        .into_response())
+    Ok(represented(media, body))
 }
 
 /// `POST /update`: one SPARQL Update request, in one transaction (all of it or nothing).
@@ -253,9 +250,5 @@ pub async fn update(
                 .publish("update", None, json!({"bytes": text.len()})))
         })
         .await?;
-    Ok((
-        StatusCode::NO_CONTENT,
-        [("x-flexasm-revision", revision.to_string())],
-    )
-        .into_response())
+    Ok(written(StatusCode::NO_CONTENT, revision))
 }

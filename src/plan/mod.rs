@@ -18,6 +18,7 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::store::KnowledgeBase;
+pub use load::QUERIES;
 pub use write::write_plan;
 
 /// One action of a plan, as the thesis's tables show it.

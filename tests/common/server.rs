@@ -3,11 +3,10 @@
 
 #![allow(dead_code)] // each test file uses part of it
 
-use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use flexasm::api::{self, AppState, Backends, Config};
+use flexasm::api::{AppState, Backends, Background, Config};
 use flexasm::KnowledgeBase;
 use serde_json::Value;
 use ureq::http;
@@ -18,9 +17,8 @@ pub struct Server {
     pub base: String,
     /// The server's state, shared with it (for tests that arrange what HTTP cannot reach).
     pub state: AppState,
-    shutdown: Option<tokio::sync::oneshot::Sender<()>>,
-    thread: Option<std::thread::JoinHandle<()>>,
     agent: ureq::Agent,
+    _server: Background,
 }
 
 /// One answer.
@@ -80,26 +78,7 @@ impl Server {
 
     pub fn with_backends(config: Config, backends: Backends) -> Server {
         let state = AppState::with_backends(KnowledgeBase::new().unwrap(), config, backends);
-        let shared = state.clone();
-        let (tx, rx) = tokio::sync::oneshot::channel::<()>();
-        let (addr_tx, addr_rx) = std::sync::mpsc::channel::<SocketAddr>();
-        let thread = std::thread::spawn(move || {
-            let rt = tokio::runtime::Builder::new_multi_thread()
-                .worker_threads(2)
-                .enable_all()
-                .build()
-                .unwrap();
-            rt.block_on(async move {
-                let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-                addr_tx.send(listener.local_addr().unwrap()).unwrap();
-                api::serve(listener, state, async {
-                    let _ = rx.await;
-                })
-                .await
-                .unwrap();
-            });
-        });
-        let addr = addr_rx.recv_timeout(Duration::from_secs(30)).unwrap();
+        let server = Background::start(state.clone(), "127.0.0.1:0".parse().unwrap()).unwrap();
         let agent = ureq::Agent::new_with_config(
             ureq::Agent::config_builder()
                 .http_status_as_error(false)
@@ -108,11 +87,10 @@ impl Server {
                 .build(),
         );
         Server {
-            base: format!("http://{addr}"),
-            state: shared,
-            shutdown: Some(tx),
-            thread: Some(thread),
+            base: format!("http://{}", server.addr()),
+            state,
             agent,
+            _server: server,
         }
     }
 
@@ -232,17 +210,6 @@ impl Server {
     /// Quads in the store, from /health.
     pub fn quads(&self) -> u64 {
         self.get("/health").json()["quads"].as_u64().unwrap()
-    }
-}
-
-impl Drop for Server {
-    fn drop(&mut self) {
-        if let Some(tx) = self.shutdown.take() {
-            let _ = tx.send(());
-        }
-        if let Some(t) = self.thread.take() {
-            let _ = t.join();
-        }
     }
 }
 
