@@ -181,7 +181,9 @@ pub async fn import(
                     announce_import(s, &summary, "graph");
                     summary
                 }
-                (None, None) => unreachable!("refused above"),
+                (None, None) => {
+                    return Err(ApiError::internal("POST /assemblies", "no input kind"))
+                }
             };
             let warnings: Vec<Value> = s
                 .records()

@@ -185,7 +185,7 @@ impl ExecutionBackend for Progress {
         let index = command.index;
         self.state.jobs().update(self.job, |j| {
             // Skills before this one ran or were skipped (multi-contact placeholders).
-            j.skills_done = index - 1;
+            j.skills_done = index.saturating_sub(1);
             j.current_skill = Some(CurrentSkill {
                 index,
                 skill: skill.clone(),
@@ -295,7 +295,7 @@ fn run(
                         stop.index, stop.skill, stop.reason
                     )],
                     stop.state,
-                    stop.index - 1,
+                    stop.index.saturating_sub(1),
                 ),
             }
         }
