@@ -559,3 +559,20 @@ fn updates_are_refused_when_the_server_has_no_token() {
             .problem(403, "updates-disabled");
     }
 }
+
+#[test]
+fn documents_sent_as_text_may_not_name_mesh_files_on_the_server() {
+    let s = Server::start(Config::default());
+    let mut doc: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(fixture("thesis/perfume.json")).unwrap()).unwrap();
+    doc["parts"][1]["shape"] = serde_json::json!({"mesh": {"path": "/etc/passwd"}});
+    let p = s
+        .post("/assemblies", "application/json", doc.to_string())
+        .problem(422, "invalid-document");
+    assert_eq!(p["problems"][0]["path"], "parts[1].shape.mesh", "{p}");
+    assert!(p["problems"][0]["fix"].as_str().unwrap().contains("--load"));
+    assert_eq!(
+        s.get("/assemblies").json()["assemblies"],
+        serde_json::json!([])
+    );
+}

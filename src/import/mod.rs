@@ -5,6 +5,7 @@
 //! one store transaction, so a bad document never leaves anything behind.
 
 pub mod document;
+pub mod o2ac;
 pub mod parse;
 pub mod rdf;
 pub mod resolve;
@@ -20,7 +21,7 @@ use crate::store::{AssemblySummary, KnowledgeBase, DEFAULT_DENSITY};
 /// What kind of input a path is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum InputKind {
-    /// An assembly document (`.json`, `.yaml`, `.yml`).
+    /// An assembly document (`.json`, `.yaml`, `.yml`), an o2ac sidecar, or an o2ac folder.
     Document,
     /// An exported graph (`.owl`, `.rdf`, `.ttl`, `.nt`).
     Rdf,
@@ -28,7 +29,7 @@ pub enum InputKind {
 
 /// Classifies a path by its extension.
 pub fn input_kind(path: &Path) -> Result<InputKind> {
-    if parse::Syntax::from_path(path).is_some() {
+    if parse::Syntax::from_path(path).is_some() || o2ac::is_assembly_dir(path) {
         Ok(InputKind::Document)
     } else if rdf::rdf_format(path).is_some() {
         Ok(InputKind::Rdf)
@@ -59,14 +60,35 @@ pub fn load_document(path: &Path) -> Result<LoadedDocument> {
 }
 
 /// [`load_document`] for document text already in memory (an HTTP request body); `file` only
-/// names the source in errors.
+/// names the source in errors. Parts with mesh files are refused: text has no folder for them.
 pub fn load_document_text(
     text: &str,
     syntax: parse::Syntax,
     file: &Path,
 ) -> Result<LoadedDocument> {
     let doc = parse::parse_document(text, syntax, file)?;
-    checked(resolve_and_lint(&doc, file)?, file)
+    // Text in memory has no folder: a mesh path would name a file wherever the process runs
+    // (for the HTTP API, any file on the server), so meshes are refused here.
+    let meshes: Vec<Problem> = doc
+        .parts
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.shape.as_ref().is_some_and(|s| s.mesh.is_some()))
+        .map(|(i, _)| {
+            Problem::new(
+                format!("parts[{i}].shape.mesh"),
+                "a document sent as text has no folder for mesh files to be read from",
+                "import documents with meshes from a file (`flexasm import`, `flexasm serve --load FILE`), or give the part a box or cylinder shape",
+            )
+        })
+        .collect();
+    if !meshes.is_empty() {
+        return Err(Error::Document {
+            file: file.to_path_buf(),
+            problems: meshes,
+        });
+    }
+    checked(resolve_and_lint(&doc, Path::new("."), file)?, file)
 }
 
 /// Turns modelling-rule errors into a document error; keeps the warnings.
@@ -108,15 +130,17 @@ fn checked(
 /// Fails only on problems that stop the model from being resolved; rule findings, errors
 /// included, are returned for `flexasm lint` to report.
 pub fn lint_document(path: &Path) -> Result<(Assembly, Analysis, Vec<lint::Finding>)> {
-    resolve_and_lint(&parse::read_document(path)?, path)
+    let (doc, base) = parse::read_input(path)?;
+    resolve_and_lint(&doc, &base, path)
 }
 
-/// Resolves, analyses and lints a parsed document.
+/// Resolves (mesh paths relative to `base`), analyses and lints a parsed document.
 fn resolve_and_lint(
     doc: &document::Document,
+    base: &Path,
     path: &Path,
 ) -> Result<(Assembly, Analysis, Vec<lint::Finding>)> {
-    let assembly = resolve::resolve(doc).map_err(|problems| Error::Document {
+    let assembly = resolve::resolve(doc, base).map_err(|problems| Error::Document {
         file: path.to_path_buf(),
         problems,
     })?;
