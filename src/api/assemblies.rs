@@ -466,20 +466,29 @@ pub async fn interpret(
         .await
 }
 
-/// `GET /health`: the server is up; revision, sizes and job slots.
-pub async fn health(State(state): State<AppState>) -> std::result::Result<Json<Value>, ApiError> {
+/// `GET /health`: the server is up; revision and job slots. `?store=true` adds the number of
+/// assemblies and quads, which takes time in proportion to the store (so a liveness probe
+/// without it stays cheap).
+pub async fn health(
+    State(state): State<AppState>,
+    RawQuery(raw): RawQuery,
+) -> std::result::Result<Json<Value>, ApiError> {
+    let counts = query_params(raw.as_deref()).flag("store")?;
     state
-        .blocking(|s| {
-            Ok(Json(json!({
+        .blocking(move |s| {
+            let mut out = json!({
                 "status": "ok",
                 "version": env!("CARGO_PKG_VERSION"),
                 "revision": s.feed().revision(),
-                "assemblies": s.kb().assemblies()?.len(),
-                "quads": s.kb().len()?,
                 "jobs": {"active": s.jobs().active(), "max": s.config().max_jobs},
                 "backends": s.backends().names(),
                 "update_token": s.config().update_token.is_some(),
-            })))
+            });
+            if counts {
+                out["assemblies"] = json!(s.kb().assemblies()?.len());
+                out["quads"] = json!(s.kb().len()?);
+            }
+            Ok(Json(out))
         })
         .await
 }

@@ -206,7 +206,9 @@ pub fn document() -> Value {
                          param("Last-Event-ID", "header", "replay events after this revision", json!({"type": "integer"}), false)],
                     None, json!({"200": {"description": "the event stream", "content": {"text/event-stream": {"schema": {"type": "string"}}}}})),
             },
-            "/health": {"get": op("Liveness, store revision and sizes", vec![], None, json!({"200": json_body("status")}))},
+            "/health": {"get": op("Liveness, store revision and job slots",
+                vec![param("store", "query", "also count assemblies and quads (takes time in proportion to the store)", json!({"type": "boolean"}), false)],
+                None, json!({"200": json_body("status")}))},
             "/openapi.json": {"get": op("This document", vec![], None, json!({"200": json_body("OpenAPI 3.1")}))},
         },
         "components": {

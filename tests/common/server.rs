@@ -209,7 +209,9 @@ impl Server {
 
     /// Quads in the store, from /health.
     pub fn quads(&self) -> u64 {
-        self.get("/health").json()["quads"].as_u64().unwrap()
+        self.get("/health?store=true").json()["quads"]
+            .as_u64()
+            .unwrap()
     }
 }
 
