@@ -21,8 +21,10 @@
 //! | dispatch | [`dispatch`], [`backend`] | skills run on a backend, pre/post-conditions checked in the store |
 //! | motion | [`kinematics`] | UR5 forward and analytic inverse kinematics, branch choice, the Sec. 7.3 transformation chain and pre-contact poses |
 //! | query | [`query`], [`graph`] | SPARQL with table/JSON/CSV/TSV output; connection graphs as DOT/SVG |
+//! | api | [`api`] | `flexasm serve`: SPARQL 1.1 Protocol, Graph Store Protocol, the JSON pipeline API, jobs and change events over HTTP |
 
 pub mod analyze;
+pub mod api;
 pub mod backend;
 pub mod check;
 pub mod dispatch;

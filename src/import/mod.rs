@@ -56,7 +56,46 @@ pub struct LoadedDocument {
 ///
 /// Fails on any document problem or modelling-rule error; warnings are returned.
 pub fn load_document(path: &Path) -> Result<LoadedDocument> {
-    let (assembly, analysis, findings) = lint_document(path)?;
+    checked(lint_document(path)?, path)
+}
+
+/// [`load_document`] for document text already in memory (an HTTP request body); `file` only
+/// names the source in errors. Parts with mesh files are refused: text has no folder for them.
+pub fn load_document_text(
+    text: &str,
+    syntax: parse::Syntax,
+    file: &Path,
+) -> Result<LoadedDocument> {
+    let doc = parse::parse_document(text, syntax, file)?;
+    // Text in memory has no folder: a mesh path would name a file wherever the process runs
+    // (for the HTTP API, any file on the server), so meshes are refused here.
+    let meshes: Vec<Problem> = doc
+        .parts
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.shape.as_ref().is_some_and(|s| s.mesh.is_some()))
+        .map(|(i, _)| {
+            Problem::new(
+                format!("parts[{i}].shape.mesh"),
+                "a document sent as text has no folder for mesh files to be read from",
+                "import documents with meshes from a file (`flexasm import`, `flexasm serve --load FILE`), or give the part a box or cylinder shape",
+            )
+        })
+        .collect();
+    if !meshes.is_empty() {
+        return Err(Error::Document {
+            file: file.to_path_buf(),
+            problems: meshes,
+        });
+    }
+    checked(resolve_and_lint(&doc, Path::new("."), file)?, file)
+}
+
+/// Turns modelling-rule errors into a document error; keeps the warnings.
+fn checked(
+    (assembly, analysis, findings): (Assembly, Analysis, Vec<lint::Finding>),
+    path: &Path,
+) -> Result<LoadedDocument> {
     let problems: Vec<Problem> = lint::errors(&findings)
         .map(|f| {
             let place = f
@@ -92,7 +131,16 @@ pub fn load_document(path: &Path) -> Result<LoadedDocument> {
 /// included, are returned for `flexasm lint` to report.
 pub fn lint_document(path: &Path) -> Result<(Assembly, Analysis, Vec<lint::Finding>)> {
     let (doc, base) = parse::read_input(path)?;
-    let assembly = resolve::resolve(&doc, &base).map_err(|problems| Error::Document {
+    resolve_and_lint(&doc, &base, path)
+}
+
+/// Resolves (mesh paths relative to `base`), analyses and lints a parsed document.
+fn resolve_and_lint(
+    doc: &document::Document,
+    base: &Path,
+    path: &Path,
+) -> Result<(Assembly, Analysis, Vec<lint::Finding>)> {
+    let assembly = resolve::resolve(doc, base).map_err(|problems| Error::Document {
         file: path.to_path_buf(),
         problems,
     })?;
