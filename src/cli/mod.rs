@@ -3,6 +3,7 @@
 mod check;
 mod infer;
 mod run;
+mod scene;
 mod serve;
 
 use std::io::Write;
@@ -63,7 +64,7 @@ enum Command {
         /// Write the initial (kitting) scene for a simulator instead of the ontology: the table,
         /// the arms' base frames and every part with its mesh and mass (needs a document input).
         #[arg(long, value_enum, conflicts_with_all = ["format", "standalone", "catalog"])]
-        scene: Option<SceneArg>,
+        scene: Option<scene::SceneArg>,
     },
     /// Run a SPARQL query: a file (e.g. queries/assembly_summary.rq) or inline text.
     Query {
@@ -163,13 +164,6 @@ impl From<ExportArg> for ExportFormat {
     }
 }
 
-/// `--scene` of `export`.
-#[derive(Clone, Copy, Debug, ValueEnum)]
-enum SceneArg {
-    Sdf,
-    Urdf,
-}
-
 /// `--format` of commands printing a table.
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum TableArg {
@@ -246,7 +240,7 @@ fn execute(cli: Cli) -> Result<i32> {
             scene,
         } => {
             if let Some(scene) = scene {
-                return export_scene(input.as_deref(), scene, output.as_deref());
+                return scene::export_scene(input.as_deref(), scene, output.as_deref());
             }
             let graph = pick_assembly(&kb, input.as_deref(), assembly.as_deref())?;
             let bytes = export::export(&kb, &graph, format.into(), standalone)?;
@@ -426,31 +420,6 @@ fn execute(cli: Cli) -> Result<i32> {
             Ok(0)
         }
     }
-}
-
-/// `flexasm export --scene`: the kitting scene of a document in the default cell.
-fn export_scene(input: Option<&Path>, scene: SceneArg, output: Option<&Path>) -> Result<i32> {
-    use flexasm::backend::scene::{write_scene, SceneFormat};
-    let Some(input) = input.filter(|i| import::input_kind(i).ok() == Some(InputKind::Document))
-    else {
-        return Err(Error::Usage(
-            "--scene needs the meshes: give the assembly document, sidecar or o2ac folder".into(),
-        ));
-    };
-    let loaded = import::load_document(input)?;
-    let format = match scene {
-        SceneArg::Sdf => SceneFormat::Sdf,
-        SceneArg::Urdf => SceneFormat::Urdf,
-    };
-    let cell = flexasm::backend::workcell::Workcell::default();
-    let text = write_scene(&loaded.assembly, &loaded.analysis, &cell, format)?;
-    match output {
-        Some(p) => std::fs::write(p, text).map_err(|e| Error::io(p, e))?,
-        None => std::io::stdout()
-            .write_all(text.as_bytes())
-            .map_err(|e| Error::io("<stdout>", e))?,
-    }
-    Ok(0)
 }
 
 /// Imports `input` if given, then picks `--assembly`, the imported one, or the only one.

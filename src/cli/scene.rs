@@ -1,0 +1,42 @@
+//! `flexasm export --scene sdf|urdf`: the kitting scene of an assembly document for a simulator.
+
+use std::io::Write;
+use std::path::Path;
+
+use clap::ValueEnum;
+
+use flexasm::error::{Error, Result};
+use flexasm::import::{self, InputKind};
+
+/// `--scene` of `export`.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+#[allow(missing_docs)]
+pub enum SceneArg {
+    Sdf,
+    Urdf,
+}
+
+/// `flexasm export --scene`: the kitting scene of a document in the default cell.
+pub fn export_scene(input: Option<&Path>, scene: SceneArg, output: Option<&Path>) -> Result<i32> {
+    use flexasm::backend::scene::{write_scene, SceneFormat};
+    let Some(input) = input.filter(|i| import::input_kind(i).ok() == Some(InputKind::Document))
+    else {
+        return Err(Error::Usage(
+            "--scene needs the meshes: give the assembly document, sidecar or o2ac folder".into(),
+        ));
+    };
+    let loaded = import::load_document(input)?;
+    let format = match scene {
+        SceneArg::Sdf => SceneFormat::Sdf,
+        SceneArg::Urdf => SceneFormat::Urdf,
+    };
+    let cell = flexasm::backend::workcell::Workcell::default();
+    let text = write_scene(&loaded.assembly, &loaded.analysis, &cell, format)?;
+    match output {
+        Some(p) => std::fs::write(p, text).map_err(|e| Error::io(p, e))?,
+        None => std::io::stdout()
+            .write_all(text.as_bytes())
+            .map_err(|e| Error::io("<stdout>", e))?,
+    }
+    Ok(0)
+}
