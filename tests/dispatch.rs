@@ -181,3 +181,50 @@ fn the_experts_checks_catch_a_broken_skill_list() {
         .collect();
     assert_eq!(names, vec![checks::RELEASED_TOO_EARLY, checks::NOT_GRASPED]);
 }
+
+/// A backend that keeps the scene it was given.
+struct Recorder(SymbolicBackend, Option<Scene>);
+
+impl ExecutionBackend for Recorder {
+    fn name(&self) -> &str {
+        "recorder"
+    }
+    fn reset(&mut self, scene: &Scene) -> Result<(), Failure> {
+        self.1 = Some(scene.clone());
+        self.0.reset(scene)
+    }
+    fn execute(&mut self, c: &Command) -> Result<Observation, Failure> {
+        self.0.execute(c)
+    }
+}
+
+#[test]
+fn the_scene_gives_each_part_its_grasp_in_the_part_frame() {
+    // The store keeps grasps relative to the centre of mass (Sec. 5.1.3.3); a backend composing
+    // them with part poses needs them in the part frame: the model's `Part::grasp`.
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/thesis/bdu.json");
+    let loaded = flexasm::import::load_document(&path).unwrap();
+    let kb = KnowledgeBase::new().unwrap();
+    let s = kb
+        .insert_assembly(&loaded.assembly, &loaded.analysis, false)
+        .unwrap();
+    let g = kb.resolve_assembly(&s.graph).unwrap();
+    flexasm::plan::plan_assembly(&kb, &g).unwrap();
+    let seq = flexasm::interpret::interpret(&kb, &g, &Cell::with_arms(2)).unwrap();
+    let mut rec = Recorder(SymbolicBackend::new(), None);
+    dispatch(&kb, &g, &seq, &mut rec).unwrap();
+    let scene = rec.1.expect("the dispatcher resets the backend");
+    assert_eq!(scene.parts.len(), loaded.assembly.parts.len());
+    for (r, p) in scene.parts.iter().zip(&loaded.assembly.parts) {
+        assert_eq!(r.name, p.name);
+        let d = r.grasp_in_part_frame().inverse() * p.grasp;
+        assert!(
+            d.translation.vector.norm() < 1e-9 && d.rotation.angle() < 1e-9,
+            "{}: {:?} vs {:?}",
+            p.name,
+            r.grasp_in_part_frame(),
+            p.grasp
+        );
+        assert!((r.center_of_mass - p.center_of_mass).norm() < 1e-12);
+    }
+}

@@ -13,7 +13,7 @@ pub mod workcell;
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Point3, Translation3};
 
 use crate::interpret::SkillKind;
 pub use symbolic::SymbolicBackend;
@@ -27,8 +27,18 @@ pub struct PartRef {
     pub final_pose: Isometry3<f64>,
     /// Pose in the kitting scene (the final pose if none is given).
     pub initial_pose: Isometry3<f64>,
-    /// Preferred grasp pose relative to the centre of mass.
+    /// Preferred grasp pose relative to the centre of mass (as the thesis stores it).
     pub grasp: Isometry3<f64>,
+    /// Centre of mass in the part frame.
+    pub center_of_mass: Point3<f64>,
+}
+
+impl PartRef {
+    /// The preferred grasp pose in the part frame (the one a pose chain composes with the
+    /// part's pose).
+    pub fn grasp_in_part_frame(&self) -> Isometry3<f64> {
+        Translation3::from(self.center_of_mass.coords) * self.grasp
+    }
 }
 
 /// The starting scene.

@@ -103,6 +103,11 @@ impl World {
                 final_pose,
                 initial_pose: pose(&row, "i")?.unwrap_or(final_pose),
                 grasp: pose(&row, "g")?.unwrap_or_else(Isometry3::identity),
+                center_of_mass: nalgebra::Point3::new(
+                    number::<f64>(&row, "cx")?,
+                    number::<f64>(&row, "cy")?,
+                    number::<f64>(&row, "cz")?,
+                ),
             });
             parts.insert(name, crate::store::rows::iri(&row, "part")?);
         }
