@@ -1,0 +1,290 @@
+//! The cell in rapier3d: the table, every part a rigid body with its mass properties under
+//! gravity, and fixed joints to attach parts to each other (a secured relation, a grasp).
+//!
+//! This is the physics layer the rapier backend of issue #7 is to drive; the arms are not
+//! here yet. Parts collide through a convex decomposition of their meshes (fine for dynamics;
+//! the insertion checks use triangle meshes), primitives through their own shapes. Contacts
+//! between two parts that are mated with each other and whose collision shapes interpenetrate
+//! at their assembled poses (a tight fit, a thread, a hole the convex decomposition filled) are
+//! filtered, so they do not push each other apart (what made the thesis's Gazebo parts fly away);
+//! all other contacts stay on, so a part resting on its parent is held by it.
+//! Lengths are metres; rapier's tolerances are scaled to centimetre parts (`length_unit`).
+
+use std::collections::HashSet;
+
+use nalgebra::{Isometry3, Matrix3, Point3, Quaternion, Translation3, UnitQuaternion};
+use rapier3d::prelude::*;
+
+use super::workcell::Workcell;
+use crate::analyze::Analysis;
+use crate::check::Shapes;
+use crate::model::{Assembly, Shape};
+
+/// Simulation step, seconds.
+pub const DT: f64 = 1.0 / 240.0;
+
+/// The cell as rapier bodies.
+pub struct CellWorld {
+    world: PhysicsWorld,
+    /// Per part, its body (`None` for a part without geometry).
+    bodies: Vec<Option<RigidBodyHandle>>,
+    /// Unordered body pairs whose contacts are not computed (mated parts).
+    ignored: IgnoredPairs,
+    /// Simulated time, seconds.
+    time: f64,
+}
+
+/// Contact filter: pairs of bodies that are mated with each other.
+#[derive(Default)]
+struct IgnoredPairs(HashSet<(RigidBodyHandle, RigidBodyHandle)>);
+
+impl IgnoredPairs {
+    fn key(a: RigidBodyHandle, b: RigidBodyHandle) -> (RigidBodyHandle, RigidBodyHandle) {
+        if a.into_raw_parts() <= b.into_raw_parts() {
+            (a, b)
+        } else {
+            (b, a)
+        }
+    }
+}
+
+impl PhysicsHooks for IgnoredPairs {
+    fn filter_contact_pair(&self, c: &PairFilterContext) -> Option<SolverFlags> {
+        match (c.rigid_body1, c.rigid_body2) {
+            (Some(a), Some(b)) if self.0.contains(&Self::key(a, b)) => None,
+            _ => Some(SolverFlags::COMPUTE_RIGID_IMPULSES),
+        }
+    }
+}
+
+fn to_pose(p: &Isometry3<f64>) -> Pose {
+    let q = p.rotation.quaternion();
+    let t = p.translation.vector;
+    Pose::from_parts(
+        Vector::new(t.x as f32, t.y as f32, t.z as f32),
+        Rotation::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32).normalize(),
+    )
+}
+
+fn from_pose(p: &Pose) -> Isometry3<f64> {
+    let t = p.translation;
+    let q = p.rotation;
+    Isometry3::from_parts(
+        Translation3::new(t.x as f64, t.y as f64, t.z as f64),
+        UnitQuaternion::from_quaternion(Quaternion::new(
+            q.w as f64, q.x as f64, q.y as f64, q.z as f64,
+        )),
+    )
+}
+
+fn vector(p: &Point3<f64>) -> Vector {
+    Vector::new(p.x as f32, p.y as f32, p.z as f32)
+}
+
+/// The dynamic collision shape of a part, in its part frame.
+fn shape(s: &Shape) -> Option<(SharedShape, Isometry3<f64>)> {
+    match s {
+        Shape::Box { size, pose } => Some((
+            SharedShape::cuboid(
+                (size.x / 2.0) as f32,
+                (size.y / 2.0) as f32,
+                (size.z / 2.0) as f32,
+            ),
+            *pose,
+        )),
+        Shape::Cylinder {
+            radius,
+            height,
+            pose,
+        } => Some((
+            SharedShape::cylinder((height / 2.0) as f32, *radius as f32),
+            // rapier's cylinders run along Y, ours along Z.
+            pose * UnitQuaternion::from_axis_angle(
+                &nalgebra::Vector3::x_axis(),
+                std::f64::consts::FRAC_PI_2,
+            ),
+        )),
+        Shape::Mesh { mesh, .. } => {
+            let v: Vec<Vector> = mesh.vertices.iter().map(vector).collect();
+            Some((
+                SharedShape::convex_decomposition(&v, &mesh.triangles),
+                Isometry3::identity(),
+            ))
+        }
+    }
+}
+
+/// Penetration (m) beyond which two mated parts' convex decompositions count as overlapping:
+/// more than the decomposition's own inflation (about a voxel), less than a filled hole.
+const OVERLAP: f64 = 2e-3;
+
+/// Whether parts `a` and `b` overlap at their assembled poses: their meshes interfere (a
+/// thread, a press fit), or their dynamic shapes do (a hole the decomposition filled).
+fn interpenetrate(asm: &Assembly, exact: &Shapes, cell: &Workcell, a: usize, b: usize) -> bool {
+    if exact.interferes(a, b) || exact.interferes(b, a) {
+        return true;
+    }
+    let (Some((sa, la)), Some((sb, lb))) = (
+        asm.parts[a].shape.as_ref().and_then(shape),
+        asm.parts[b].shape.as_ref().and_then(shape),
+    ) else {
+        return false;
+    };
+    let pa = to_pose(&(cell.final_pose(&asm.parts[a]) * la));
+    let pb = to_pose(&(cell.final_pose(&asm.parts[b]) * lb));
+    // parry measures penetration between convex shapes: compare the pieces pairwise.
+    let pieces = |s: &SharedShape, p: Pose| -> Vec<(Pose, SharedShape)> {
+        match s.as_compound() {
+            Some(c) => c
+                .shapes()
+                .iter()
+                .map(|(q, s)| (p * *q, s.clone()))
+                .collect(),
+            None => vec![(p, s.clone())],
+        }
+    };
+    let (qa, qb) = (pieces(&sa, pa), pieces(&sb, pb));
+    qa.iter().any(|(p1, s1)| {
+        qb.iter().any(|(p2, s2)| {
+            match rapier3d::parry::query::contact(p1, s1.as_ref(), p2, s2.as_ref(), 0.0) {
+                Ok(Some(c)) => (c.dist as f64) < -OVERLAP,
+                Ok(None) => false,
+                // A pair parry cannot measure: better passing through than exploding.
+                Err(_) => true,
+            }
+        })
+    })
+}
+
+impl CellWorld {
+    /// Builds the cell with every part at `poses` (world frame); parts in `fixed` (the grounded
+    /// part) do not move. Mass properties come from the analysis, not from the collider.
+    pub fn new(
+        asm: &Assembly,
+        analysis: &Analysis,
+        cell: &Workcell,
+        poses: &[Isometry3<f64>],
+        fixed: &[bool],
+    ) -> Self {
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, -9.81);
+        world.integration_parameters.dt = DT as f32;
+        world.integration_parameters.length_unit = 0.01;
+        let table = world.bodies.insert(RigidBodyBuilder::fixed().pose(to_pose(
+            &Isometry3::translation(0.0, 0.0, -cell.table_thickness / 2.0),
+        )));
+        let top = ColliderBuilder::cuboid(
+            (cell.table[0] / 2.0) as f32,
+            (cell.table[1] / 2.0) as f32,
+            (cell.table_thickness / 2.0) as f32,
+        )
+        .friction(0.8);
+        world
+            .colliders
+            .insert_with_parent(top, table, &mut world.bodies);
+        let mut bodies = Vec::new();
+        for (k, p) in asm.parts.iter().enumerate() {
+            let Some((collider, local)) = p.shape.as_ref().and_then(shape) else {
+                bodies.push(None);
+                continue;
+            };
+            let g = &analysis.parts[k];
+            let builder = if fixed[k] {
+                RigidBodyBuilder::fixed()
+            } else {
+                RigidBodyBuilder::dynamic()
+            };
+            let mut builder = builder.pose(to_pose(&poses[k])).can_sleep(false);
+            if let (Some(m), Some(i)) = (g.mass, g.inertia) {
+                let tensor = Matrix3::new(i[0], i[3], i[4], i[3], i[1], i[5], i[4], i[5], i[2]);
+                let c = |r: usize, col: usize| tensor[(r, col)] as f32;
+                let matrix = Matrix::from_cols(
+                    Vector::new(c(0, 0), c(1, 0), c(2, 0)),
+                    Vector::new(c(0, 1), c(1, 1), c(2, 1)),
+                    Vector::new(c(0, 2), c(1, 2), c(2, 2)),
+                );
+                builder = builder.additional_mass_properties(MassProperties::with_inertia_matrix(
+                    vector(&p.center_of_mass),
+                    m as f32,
+                    matrix,
+                ));
+            }
+            let handle = world.bodies.insert(builder);
+            let c = ColliderBuilder::new(collider)
+                .position(to_pose(&local))
+                .density(0.0)
+                .friction(0.7)
+                .active_hooks(ActiveHooks::FILTER_CONTACT_PAIRS);
+            world
+                .colliders
+                .insert_with_parent(c, handle, &mut world.bodies);
+            bodies.push(Some(handle));
+        }
+        let mut ignored = IgnoredPairs::default();
+        let exact = Shapes::new(asm, asm.contact_tolerance);
+        for r in &asm.relations {
+            let (Some(a), Some(b)) = (bodies[r.parent], bodies[r.child]) else {
+                continue;
+            };
+            if interpenetrate(asm, &exact, cell, r.parent, r.child) {
+                ignored.0.insert(IgnoredPairs::key(a, b));
+            }
+        }
+        CellWorld {
+            world,
+            bodies,
+            ignored,
+            time: 0.0,
+        }
+    }
+
+    /// Advances the simulation by `seconds` (whole steps).
+    pub fn run(&mut self, seconds: f64) {
+        let steps = (seconds / DT).round() as usize;
+        for _ in 0..steps {
+            self.world.step_with_events(&self.ignored, &());
+            self.time += DT;
+        }
+    }
+
+    /// The part pairs whose contacts are filtered (mated and overlapping when assembled).
+    pub fn filtered_pairs(&self) -> Vec<(usize, usize)> {
+        let part = |h: RigidBodyHandle| self.bodies.iter().position(|b| *b == Some(h));
+        let mut out: Vec<(usize, usize)> = self
+            .ignored
+            .0
+            .iter()
+            .filter_map(|&(a, b)| Some((part(a)?, part(b)?)))
+            .map(|(a, b)| (a.min(b), a.max(b)))
+            .collect();
+        out.sort_unstable();
+        out
+    }
+
+    /// Simulated time so far, seconds.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// The world pose of a part's frame (`None` without geometry).
+    pub fn pose(&self, part: usize) -> Option<Isometry3<f64>> {
+        let h = self.bodies.get(part).copied().flatten()?;
+        Some(from_pose(self.world.bodies.get(h)?.position()))
+    }
+
+    /// Fixes `child` to `parent` where they are now (a secured relation); returns the joint.
+    pub fn attach(&mut self, parent: usize, child: usize) -> Option<ImpulseJointHandle> {
+        let (a, b) = (self.bodies[parent]?, self.bodies[child]?);
+        let pa = *self.world.bodies.get(a)?.position();
+        let pb = *self.world.bodies.get(b)?.position();
+        let joint = FixedJointBuilder::new()
+            .local_frame1(pa.inv_mul(&pb))
+            .local_frame2(Pose::IDENTITY);
+        Some(self.world.impulse_joints.insert(a, b, joint, true))
+    }
+
+    /// Removes a joint made by [`CellWorld::attach`].
+    pub fn detach(&mut self, joint: ImpulseJointHandle) {
+        self.world.impulse_joints.remove(joint, true);
+    }
+}

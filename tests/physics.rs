@@ -1,0 +1,128 @@
+//! The physics layer (rapier3d) under the future dual-arm backend: parts with their mass
+//! properties rest on the table at their kitting poses, an assembled peg stays in its hole, and
+//! a part attached with a fixed joint follows its parent and falls when detached. Short runs
+//! (a simulated second or two) on our own o2ac-format fixture.
+
+use std::path::Path;
+
+use flexasm::backend::physics::CellWorld;
+use flexasm::backend::workcell::Workcell;
+use flexasm::import::{self, LoadedDocument};
+use nalgebra::Isometry3;
+
+fn board() -> LoadedDocument {
+    import::load_document(Path::new("fixtures/o2ac/peg_board")).unwrap()
+}
+
+/// Largest translation (m) and rotation (rad) between two poses of each part.
+fn drift(a: &[Isometry3<f64>], b: &[Isometry3<f64>]) -> (f64, f64) {
+    a.iter().zip(b).fold((0.0, 0.0), |(t, r), (p, q)| {
+        let d = p.inverse() * q;
+        (
+            t.max(d.translation.vector.norm()),
+            r.max(d.rotation.angle()),
+        )
+    })
+}
+
+fn poses(w: &CellWorld, n: usize) -> Vec<Isometry3<f64>> {
+    (0..n).map(|k| w.pose(k).unwrap()).collect()
+}
+
+#[test]
+fn the_kitting_scene_rests_on_the_table() {
+    let l = board();
+    let cell = Workcell::default();
+    let start = cell.kitting_poses(&l.assembly);
+    let fixed: Vec<bool> = l.assembly.parts.iter().map(|p| p.grounded).collect();
+    let mut w = CellWorld::new(&l.assembly, &l.analysis, &cell, &start, &fixed);
+    w.run(1.5);
+    let (t, r) = drift(&start, &poses(&w, start.len()));
+    assert!(
+        t < 1e-3 && r < 1f64.to_radians(),
+        "parts moved {t} m, {r} rad at rest"
+    );
+    assert!((w.time() - 1.5).abs() < 1e-9);
+}
+
+#[test]
+fn an_assembled_peg_stays_in_its_hole_and_the_cap_on_it() {
+    let l = board();
+    let cell = Workcell::default();
+    let start: Vec<Isometry3<f64>> = l
+        .assembly
+        .parts
+        .iter()
+        .map(|p| cell.final_pose(p))
+        .collect();
+    let fixed: Vec<bool> = l.assembly.parts.iter().map(|p| p.grounded).collect();
+    let mut w = CellWorld::new(&l.assembly, &l.analysis, &cell, &start, &fixed);
+    // The peg fits its hole with clearance, the cap sits on the peg: nothing is filtered …
+    // unless the plate's convex decomposition fills its hole, which the filter then covers.
+    let filtered = w.filtered_pairs();
+    assert!(
+        !filtered.contains(&(1, 2)),
+        "the cap rests on the peg: {filtered:?}"
+    );
+    w.run(1.5);
+    let end = poses(&w, start.len());
+    for (k, p) in l.assembly.parts.iter().enumerate() {
+        let (t, r) = drift(&start[k..k + 1], &end[k..k + 1]);
+        assert!(
+            t < 1e-3 && r < 1f64.to_radians(),
+            "{} moved {t} m, {r} rad",
+            p.name
+        );
+    }
+}
+
+#[test]
+fn an_attached_part_follows_and_a_detached_one_falls() {
+    let l = board();
+    let cell = Workcell::default();
+    // The cap held 5 cm above the table by a fixed joint to the (fixed) plate, then let go.
+    let mut start = cell.kitting_poses(&l.assembly);
+    start[2] = Isometry3::translation(0.3, -0.3, 0.05);
+    let fixed: Vec<bool> = l.assembly.parts.iter().map(|p| p.grounded).collect();
+    let mut w = CellWorld::new(&l.assembly, &l.analysis, &cell, &start, &fixed);
+    let joint = w.attach(0, 2).expect("both parts have bodies");
+    w.run(0.5);
+    let held = w.pose(2).unwrap();
+    assert!(
+        (held.translation.vector - start[2].translation.vector).norm() < 5e-4,
+        "{held:?}"
+    );
+    w.detach(joint);
+    w.run(1.0);
+    let fallen = w.pose(2).unwrap();
+    // On the table: its lowest point (the cap's box starts at z = 0 in its frame) near z = 0.
+    assert!(fallen.translation.z.abs() < 2e-3, "{fallen:?}");
+}
+
+#[test]
+fn the_wrs2020_kitting_scene_rests_on_the_table() {
+    let db = std::env::var("FLEXASM_O2AC_DIR").unwrap_or_else(|_| "../shared/data/o2ac".into());
+    if !Path::new(&db).join("wrs_assembly_2020").is_dir() {
+        println!("skipped: no o2ac data at {db}");
+        return;
+    }
+    let l = import::load_document(Path::new("fixtures/o2ac/wrs2020.yaml")).unwrap();
+    let cell = Workcell::default();
+    let start = cell.kitting_poses(&l.assembly);
+    let fixed: Vec<bool> = l.assembly.parts.iter().map(|p| p.grounded).collect();
+    let mut w = CellWorld::new(&l.assembly, &l.analysis, &cell, &start, &fixed);
+    w.run(1.0);
+    let end = poses(&w, start.len());
+    // Laid out unrotated, the parts settle onto a stable face: nothing may fall off the table
+    // or fly away (the Gazebo failure); a part tipping onto its side is a finding, so only
+    // runaways are asserted here.
+    for (k, p) in l.assembly.parts.iter().enumerate() {
+        let moved = (end[k].translation.vector - start[k].translation.vector).norm();
+        assert!(moved < 0.05, "{} moved {moved} m", p.name);
+        assert!(
+            end[k].translation.z > -0.01,
+            "{} fell through the table",
+            p.name
+        );
+    }
+}
