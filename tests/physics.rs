@@ -126,3 +126,34 @@ fn the_wrs2020_kitting_scene_rests_on_the_table() {
         );
     }
 }
+
+#[test]
+fn a_ur5_holds_under_gravity_and_follows_its_motors() {
+    use flexasm::kinematics::{pose_error, Ur};
+    let l = board();
+    let cell = Workcell::default();
+    let start = cell.kitting_poses(&l.assembly);
+    let fixed: Vec<bool> = l.assembly.parts.iter().map(|p| p.grounded).collect();
+    let mut w = CellWorld::new(&l.assembly, &l.analysis, &cell, &start, &fixed);
+    let (name, base) = cell.arm_bases[0].clone();
+    let home = [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0];
+    let arm = w.add_arm(&name, base, home);
+    w.run(1.0);
+    let (t, r) = pose_error(&w.flange(arm).unwrap(), &(base * Ur::UR5.forward(&home)));
+    assert!(t < 1e-3 && r < 1f64.to_radians(), "sagged {t} m, {r} rad");
+    // A move of every joint by its motor, not by teleporting.
+    let target = [0.4, -1.2, 1.3, -1.9, -1.4, 0.5];
+    w.drive_arm(arm, &target);
+    w.run(0.05);
+    let (moving, _) = pose_error(&w.flange(arm).unwrap(), &(base * Ur::UR5.forward(&target)));
+    assert!(
+        moving > 0.01,
+        "the flange jumped to the target ({moving} m away after 50 ms)"
+    );
+    w.run(3.0);
+    let (t, r) = pose_error(&w.flange(arm).unwrap(), &(base * Ur::UR5.forward(&target)));
+    assert!(
+        t < 1e-3 && r < 1f64.to_radians(),
+        "tracking error {t} m, {r} rad"
+    );
+}

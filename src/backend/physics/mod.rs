@@ -1,14 +1,17 @@
 //! The cell in rapier3d: the table, every part a rigid body with its mass properties under
 //! gravity, and fixed joints to attach parts to each other (a secured relation, a grasp).
 //!
-//! This is the physics layer the rapier backend of issue #7 is to drive; the arms are not
-//! here yet. Parts collide through a convex decomposition of their meshes (fine for dynamics;
+//! This is the physics layer the rapier backend of issue #7 is to drive; UR5 arms are
+//! multibodies on position motors ([`CellWorld::add_arm`]), without grippers or collision
+//! shapes yet. Parts collide through a convex decomposition of their meshes (fine for dynamics;
 //! the insertion checks use triangle meshes), primitives through their own shapes. Contacts
 //! between two parts that are mated with each other and whose collision shapes interpenetrate
 //! at their assembled poses (a tight fit, a thread, a hole the convex decomposition filled) are
 //! filtered, so they do not push each other apart (what made the thesis's Gazebo parts fly away);
 //! all other contacts stay on, so a part resting on its parent is held by it.
 //! Lengths are metres; rapier's tolerances are scaled to centimetre parts (`length_unit`).
+
+mod arm;
 
 use std::collections::HashSet;
 
@@ -32,7 +35,11 @@ pub struct CellWorld {
     ignored: IgnoredPairs,
     /// Simulated time, seconds.
     time: f64,
+    /// The arms.
+    arms: Vec<arm::ArmBodies>,
 }
+
+pub use arm::ArmBodies;
 
 /// Contact filter: pairs of bodies that are mated with each other.
 #[derive(Default)]
@@ -235,6 +242,7 @@ impl CellWorld {
             bodies,
             ignored,
             time: 0.0,
+            arms: Vec::new(),
         }
     }
 
