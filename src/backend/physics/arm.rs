@@ -92,8 +92,8 @@ impl CellWorld {
     /// Sets the motor targets of arm `arm` to configuration `q`.
     pub fn drive_arm(&mut self, arm: usize, q: &Joints) {
         let a = &self.arms[arm];
-        for i in 0..6 {
-            if let Some((mb, link)) = self.world.multibody_joints.get_mut(a.joints[i]) {
+        for (i, joint) in a.joints.iter().enumerate() {
+            if let Some((mb, link)) = self.world.multibody_joints.get_mut(*joint) {
                 if let Some(l) = mb.link_mut(link) {
                     let target = (q[i] - a.q0[i]) as f32;
                     l.joint
