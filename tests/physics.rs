@@ -136,7 +136,8 @@ fn a_ur5_holds_under_gravity_and_follows_its_motors() {
     let fixed: Vec<bool> = l.assembly.parts.iter().map(|p| p.grounded).collect();
     let mut w = CellWorld::new(&l.assembly, &l.analysis, &cell, &start, &fixed);
     let (name, base) = cell.arm_bases[0].clone();
-    let home = [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0];
+    let h = std::f64::consts::FRAC_PI_2;
+    let home = [0.0, -h, h, -h, -h, 0.0];
     let arm = w.add_arm(&name, base, home);
     w.run(1.0);
     let (t, r) = pose_error(&w.flange(arm).unwrap(), &(base * Ur::UR5.forward(&home)));
