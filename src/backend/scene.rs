@@ -139,7 +139,8 @@ pub fn write_scene(
     cell: &Workcell,
     format: SceneFormat,
 ) -> Result<String> {
-    let off = cell.off_table(asm, &cell.kitting_poses(asm));
+    let poses = cell.kitting_poses(asm);
+    let off = cell.off_table(asm, &poses);
     if !off.is_empty() {
         return Err(Error::Usage(format!(
             "the kitting rows run off the {:.1} × {:.1} m table for {}: give those parts \
@@ -149,7 +150,6 @@ pub fn write_scene(
             off.join(", ")
         )));
     }
-    let poses = cell.kitting_poses(asm);
     let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
     let root = match format {
         SceneFormat::Sdf => w.create_element("sdf").with_attribute(("version", "1.7")),

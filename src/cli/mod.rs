@@ -302,6 +302,7 @@ fn execute(cli: Cli) -> Result<i32> {
             format,
         } => {
             let graph = pick_assembly(&kb, input.as_deref(), assembly.as_deref())?;
+            flexasm::plan::plan_assembly(&kb, &graph)?;
             let (seq, violations) = interpret_checked(&kb, &graph, arms)?;
             let rows: Vec<[String; 7]> = seq.skills.iter().map(flexasm::interpret::cells).collect();
             let stdout = std::io::stdout();
@@ -439,7 +440,7 @@ fn pick_assembly(
     }
 }
 
-/// Plans, interprets for `arms` arms and runs the experts' checks.
+/// Interprets the stored plan for `arms` arms and runs the experts' checks.
 pub fn interpret_checked(
     kb: &KnowledgeBase,
     graph: &oxigraph::model::NamedNode,
@@ -448,7 +449,6 @@ pub fn interpret_checked(
     flexasm::interpret::SkillSequence,
     Vec<flexasm::interpret::checks::Violation>,
 )> {
-    flexasm::plan::plan_assembly(kb, graph)?;
     let cell = flexasm::interpret::Cell::with_arms(arms);
     flexasm::interpret::interpret_checked(kb, graph, &cell)
 }

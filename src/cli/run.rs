@@ -89,7 +89,8 @@ struct Done {
 /// import → plan → interpret (with the experts' checks) → dispatch on the symbolic backend →
 /// validate → export.
 fn process(kb: &KnowledgeBase, input: &Path, args: &RunArgs) -> Result<Done> {
-    let graph = if import::input_kind(input)? == import::InputKind::Document {
+    // Documents are planned by the feasibility check; graphs are planned here.
+    let (graph, actions) = if import::input_kind(input)? == import::InputKind::Document {
         let (report, graph) = super::check::feasibility(kb, input, None, false)?;
         if !report.feasible() {
             return Err(Error::Usage(format!(
@@ -98,10 +99,12 @@ fn process(kb: &KnowledgeBase, input: &Path, args: &RunArgs) -> Result<Done> {
                 super::check::render(&report)
             )));
         }
-        graph
+        (graph, report.actions.len())
     } else {
         let imported = import::import_path(kb, input, false)?;
-        kb.resolve_assembly(&imported.graph)?
+        let graph = kb.resolve_assembly(&imported.graph)?;
+        let plan = flexasm::plan::plan_assembly(kb, &graph)?;
+        (graph, plan.actions.len())
     };
     let (seq, violations) = super::interpret_checked(kb, &graph, args.arms)?;
     if let Some(v) = violations.first() {
@@ -115,7 +118,6 @@ fn process(kb: &KnowledgeBase, input: &Path, args: &RunArgs) -> Result<Done> {
     if let Some(stop) = report.stop {
         return Err(Error::Usage(format!("{}: {stop}", input.display())));
     }
-    let actions = flexasm::plan::derive(kb, &graph)?.actions.len();
     let summary = kb.summary(&graph)?;
     super::check_stored(kb, &summary)?;
     let bytes = export::export(kb, &graph, ExportFormat::RdfXml, args.standalone)?;

@@ -127,14 +127,18 @@ const OVERLAP: f64 = 2e-3;
 
 /// Whether parts `a` and `b` overlap at their assembled poses: their meshes interfere (a
 /// thread, a press fit), or their dynamic shapes do (a hole the decomposition filled).
-fn interpenetrate(asm: &Assembly, exact: &Shapes, cell: &Workcell, a: usize, b: usize) -> bool {
+fn interpenetrate(
+    asm: &Assembly,
+    exact: &Shapes,
+    dynamic: &[Option<(SharedShape, Isometry3<f64>)>],
+    cell: &Workcell,
+    a: usize,
+    b: usize,
+) -> bool {
     if exact.interferes(a, b) || exact.interferes(b, a) {
         return true;
     }
-    let (Some((sa, la)), Some((sb, lb))) = (
-        asm.parts[a].shape.as_ref().and_then(shape),
-        asm.parts[b].shape.as_ref().and_then(shape),
-    ) else {
+    let (Some((sa, la)), Some((sb, lb))) = (&dynamic[a], &dynamic[b]) else {
         return false;
     };
     let pa = to_pose(&(cell.final_pose(&asm.parts[a]) * la));
@@ -150,7 +154,7 @@ fn interpenetrate(asm: &Assembly, exact: &Shapes, cell: &Workcell, a: usize, b: 
             None => vec![(p, s.clone())],
         }
     };
-    let (qa, qb) = (pieces(&sa, pa), pieces(&sb, pb));
+    let (qa, qb) = (pieces(sa, pa), pieces(sb, pb));
     qa.iter().any(|(p1, s1)| {
         qb.iter().any(|(p2, s2)| {
             match rapier3d::parry::query::contact(p1, s1.as_ref(), p2, s2.as_ref(), 0.0) {
@@ -190,8 +194,14 @@ impl CellWorld {
             .colliders
             .insert_with_parent(top, table, &mut world.bodies);
         let mut bodies = Vec::new();
+        // Each part's dynamic shape once (a convex decomposition is costly).
+        let dynamic: Vec<Option<(SharedShape, Isometry3<f64>)>> = asm
+            .parts
+            .iter()
+            .map(|p| p.shape.as_ref().and_then(shape))
+            .collect();
         for (k, p) in asm.parts.iter().enumerate() {
-            let Some((collider, local)) = p.shape.as_ref().and_then(shape) else {
+            let Some((collider, local)) = dynamic[k].clone() else {
                 bodies.push(None);
                 continue;
             };
@@ -233,7 +243,7 @@ impl CellWorld {
             let (Some(a), Some(b)) = (bodies[r.parent], bodies[r.child]) else {
                 continue;
             };
-            if interpenetrate(asm, &exact, cell, r.parent, r.child) {
+            if interpenetrate(asm, &exact, &dynamic, cell, r.parent, r.child) {
                 ignored.0.insert(IgnoredPairs::key(a, b));
             }
         }

@@ -13,7 +13,7 @@ pub mod expr;
 pub mod sidecar;
 mod tree;
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use nalgebra::Isometry3;
@@ -53,19 +53,8 @@ pub fn document_from_dir(dir: &Path) -> Result<(Document, PathBuf)> {
         .collect();
     let side = Sidecar {
         flexasm: SIDECAR_TAG.into(),
-        o2ac_database: None,
-        o2ac_assembly: String::new(),
         name,
-        label: None,
-        density: None,
-        masses: BTreeMap::new(),
-        contact_tolerance: None,
-        contacts: ContactsDoc::Mesh,
-        relations: BTreeMap::new(),
-        parts: Vec::new(),
-        matings: Vec::new(),
-        initial_poses: BTreeMap::new(),
-        snapshots: Vec::new(),
+        ..Sidecar::default()
     };
     build(dir, &side, dir)
 }

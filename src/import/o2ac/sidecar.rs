@@ -13,7 +13,7 @@ use crate::import::document::{ContactsDoc, PoseDoc, SnapshotDoc};
 pub const SIDECAR_TAG: &str = "o2ac-sidecar/1";
 
 /// A sidecar document.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Sidecar {
     /// Format tag, always [`SIDECAR_TAG`].
