@@ -137,14 +137,15 @@ pub fn write_scene(
     asm: &Assembly,
     analysis: &Analysis,
     cell: &Workcell,
+    picker: &[Option<usize>],
     format: SceneFormat,
 ) -> Result<String> {
-    let poses = cell.kitting_poses(asm);
+    let poses = cell.kitting_poses(asm, picker);
     let off = cell.off_table(asm, &poses);
     if !off.is_empty() {
         return Err(Error::Usage(format!(
-            "the kitting rows run off the {:.1} × {:.1} m table for {}: give those parts \
-             `initial_pose`s in the document (or initial_poses in the sidecar)",
+            "the kitting trays run off the {:.1} × {:.1} m table for {}: the cell has no room \
+             for this many parts (fewer parts per arm, or a larger table in the workcell)",
             cell.table[0],
             cell.table[1],
             off.join(", ")

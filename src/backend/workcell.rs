@@ -1,23 +1,25 @@
 //! The robot cell a backend builds: a table, where the assembly is built, where the arms
 //! stand, and where every part waits before it is used (the kitting scene, Sec. 5.2).
 //!
-//! The world frame is on the table top (Z up). Parts with a kitting pose in the document keep
-//! it; the others are laid out in rows along the table's front edge, unrotated, resting on the
-//! lowest face of their bounding box, so any assembly (an o2ac folder has no kitting poses) gets
-//! a scene without writing one.
+//! The world frame is on the table top (Z up). The assembly is built between the two arms; each
+//! arm has a kitting tray in front of it, and every part waits in the tray of the arm that picks
+//! it first, within that arm's reach. A part keeps the orientation of its document kitting pose
+//! (the thesis fixtures turn each part so it is picked from above); a part without one is
+//! turned so that its preferred grasp approaches from above. Either way it rests on the lowest
+//! face of its turned bounding box. The document's kitting *positions* are those of the
+//! thesis's Gazebo cell, which UR5s on this table cannot all reach: they are not used.
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
-use crate::analyze::world_aabb;
-use crate::model::{Assembly, Part};
+use crate::model::{Aabb, Assembly, Part};
 
-/// Gap between parts laid out for kitting, metres.
+/// Gap between parts in a tray, metres.
 const KITTING_GAP: f64 = 0.02;
 
 /// The cell's layout.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Workcell {
-    /// Table size (x, y) in metres; its top is the world's z = 0.
+    /// Table size (x, y) in metres; its top is the world's z = 0, its centre the origin.
     pub table: [f64; 2],
     /// Table thickness, metres.
     pub table_thickness: f64,
@@ -25,77 +27,175 @@ pub struct Workcell {
     pub assembly_location: Isometry3<f64>,
     /// Arm bases in the world, main arm first (the thesis's left and right arm).
     pub arm_bases: Vec<(String, Isometry3<f64>)>,
-    /// The y coordinate of the first kitting row (parts without a kitting pose).
-    pub kitting_y: f64,
+    /// Per arm, its kitting tray on the table: (x range, y range) in the world, metres. Rows
+    /// fill from the first x towards the second, from the first y towards the second.
+    pub trays: Vec<([f64; 2], [f64; 2])>,
 }
 
 impl Default for Workcell {
-    /// A 1.6 × 1.0 m table, the assembly at its centre, two arms 0.45 m to its left and right
-    /// at the back edge facing the front, kitting rows along the front edge.
+    /// A 1.6 × 1.0 m table; two arms 0.42 m left and right of the build point (0, 0.05) facing
+    /// the front edge; each arm's tray in front of it, from the middle outwards.
     fn default() -> Self {
         let facing =
             UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -std::f64::consts::FRAC_PI_2);
         Workcell {
             table: [1.6, 1.0],
             table_thickness: 0.05,
-            assembly_location: Isometry3::translation(-0.1, 0.05, 0.0),
+            assembly_location: Isometry3::translation(-0.1, -0.05, 0.0),
             arm_bases: vec![
                 (
                     "left".into(),
-                    Isometry3::from_parts(Translation3::new(-0.45, 0.35, 0.0), facing),
+                    Isometry3::from_parts(Translation3::new(-0.42, 0.05, 0.0), facing),
                 ),
                 (
                     "right".into(),
-                    Isometry3::from_parts(Translation3::new(0.45, 0.35, 0.0), facing),
+                    Isometry3::from_parts(Translation3::new(0.42, 0.05, 0.0), facing),
                 ),
             ],
-            kitting_y: -0.3,
+            trays: vec![([-0.12, -0.76], [-0.17, -0.49]), ([0.12, 0.76], [-0.17, -0.49])],
         }
     }
 }
 
+/// The bounding box of `part`'s box turned by `rotation` (world axes, about the part frame).
+fn turned_box(part: &Part, rotation: &UnitQuaternion<f64>) -> Aabb {
+    let b = part.bounding_box.unwrap_or(Aabb {
+        min: Point3::new(-0.01, -0.01, -0.01),
+        max: Point3::new(0.01, 0.01, 0.01),
+    });
+    let mut min = Point3::new(f64::INFINITY, f64::INFINITY, f64::INFINITY);
+    let mut max = -min;
+    for corner in 0..8 {
+        let pick = |axis: usize, lo: f64, hi: f64| if corner >> axis & 1 == 0 { lo } else { hi };
+        let p = rotation
+            * Point3::new(
+                pick(0, b.min.x, b.max.x),
+                pick(1, b.min.y, b.max.y),
+                pick(2, b.min.z, b.max.z),
+            );
+        min = min.inf(&p);
+        max = max.sup(&p);
+    }
+    Aabb { min, max }
+}
+
+/// The kitting orientation of `part`: its document kitting pose's, else the turn that points
+/// its preferred grasp's Z axis (the gripper comes from Z → ∞) straight up.
+fn kitting_rotation(part: &Part) -> UnitQuaternion<f64> {
+    if let Some(ip) = part.initial_pose {
+        return ip.rotation;
+    }
+    let z = part.grasp.rotation * Vector3::z();
+    UnitQuaternion::rotation_between(&z, &Vector3::z()).unwrap_or_else(|| {
+        // Z points straight down: half a turn about X.
+        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+    })
+}
+
 impl Workcell {
+    /// The default cell with the assembly centred on the build point (0, 0.05), its lowest point
+    /// on the table.
+    pub fn for_assembly(asm: &Assembly) -> Workcell {
+        let mut cell = Workcell::default();
+        let boxes: Vec<Aabb> = asm
+            .parts
+            .iter()
+            .filter_map(crate::analyze::world_aabb)
+            .collect();
+        if let Some(first) = boxes.first() {
+            let (min, max) = boxes.iter().fold((first.min, first.max), |(lo, hi), b| {
+                (lo.inf(&b.min), hi.sup(&b.max))
+            });
+            let centre = nalgebra::center(&min, &max);
+            cell.assembly_location = Isometry3::translation(-centre.x, 0.05 - centre.y, -min.z);
+        }
+        cell
+    }
+
     /// Final pose of a part in the world.
     pub fn final_pose(&self, part: &Part) -> Isometry3<f64> {
         self.assembly_location * part.pose
     }
 
-    /// Kitting pose of every part in the world: the document's, the final pose for grounded
-    /// parts, else a place in the kitting rows.
-    pub fn kitting_poses(&self, asm: &Assembly) -> Vec<Isometry3<f64>> {
-        let half_x = self.table[0] / 2.0;
-        let mut x = -half_x + KITTING_GAP;
-        let mut y = self.kitting_y;
-        let mut row_depth: f64 = 0.0;
+    /// Kitting pose of every part in the world: grounded parts at their final pose, parts
+    /// delivered in another (a pre-satisfied relation) at their delivered placement in it (the
+    /// document kitting poses' relative pose, else the assembled one), every other part in the
+    /// tray of arm `picker[k]` (the arm that grasps it first; `None` = the first arm's tray), in
+    /// document order.
+    pub fn kitting_poses(&self, asm: &Assembly, picker: &[Option<usize>]) -> Vec<Isometry3<f64>> {
+        let mut delivered_in = vec![None; asm.parts.len()];
+        for r in asm.relations.iter().filter(|r| r.presatisfied) {
+            if !asm.parts[r.child].grounded && r.parent != r.child {
+                delivered_in[r.child] = Some(r.parent);
+            }
+        }
+        let mut poses = self.tray_poses(asm, picker, &delivered_in);
+        // Parents before children: repeat until every delivered part follows its carrier.
+        for _ in 0..asm.parts.len() {
+            let mut changed = false;
+            for (child, parent) in delivered_in.iter().enumerate() {
+                let Some(parent) = *parent else { continue };
+                let (c, p) = (&asm.parts[child], &asm.parts[parent]);
+                let relative = match (p.initial_pose, c.initial_pose) {
+                    (Some(pi), Some(ci)) => pi.inverse() * ci,
+                    _ => p.pose.inverse() * c.pose,
+                };
+                let pose = poses[parent] * relative;
+                if pose != poses[child] {
+                    poses[child] = pose;
+                    changed = true;
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        poses
+    }
+
+    fn tray_poses(
+        &self,
+        asm: &Assembly,
+        picker: &[Option<usize>],
+        delivered_in: &[Option<usize>],
+    ) -> Vec<Isometry3<f64>> {
+        // Per tray: x cursor, y of the current row, depth of the current row.
+        let mut cursor: Vec<(f64, f64, f64)> = self
+            .trays
+            .iter()
+            .map(|(x, y)| (x[0], y[0], 0.0))
+            .collect();
         asm.parts
             .iter()
-            .map(|p| {
-                if p.grounded {
+            .enumerate()
+            .map(|(k, p)| {
+                if p.grounded || delivered_in[k].is_some() {
                     return self.final_pose(p);
                 }
-                if let Some(ip) = p.initial_pose {
-                    return ip;
-                }
-                let b = p.bounding_box.unwrap_or(crate::model::Aabb {
-                    min: Point3::new(-0.01, -0.01, -0.01),
-                    max: Point3::new(0.01, 0.01, 0.01),
-                });
+                let rotation = kitting_rotation(p);
+                let b = turned_box(p, &rotation);
                 let size = b.max - b.min;
-                if x + size.x > half_x - KITTING_GAP {
-                    x = -half_x + KITTING_GAP;
-                    y -= row_depth + KITTING_GAP;
-                    row_depth = 0.0;
+                let t = picker.get(k).copied().flatten().unwrap_or(0);
+                let Some(((xr, yr), c)) = self.trays.get(t).zip(cursor.get_mut(t)) else {
+                    return self.final_pose(p);
+                };
+                let (sx, sy) = ((xr[1] - xr[0]).signum(), (yr[1] - yr[0]).signum());
+                if (c.0 + sx * size.x - xr[1]) * sx > 0.0 && c.0 != xr[0] {
+                    c.0 = xr[0];
+                    c.1 += sy * (c.2 + KITTING_GAP);
+                    c.2 = 0.0;
                 }
-                row_depth = row_depth.max(size.y);
-                // The box's lower corner at (x, y - depth, 0): unrotated, resting on the table.
-                let at = Vector3::new(x - b.min.x, y - size.y - b.min.y, -b.min.z);
-                x += size.x + KITTING_GAP;
-                Isometry3::translation(at.x, at.y, at.z)
+                c.2 = f64::max(c.2, size.y);
+                // The turned box spans [c.0, c.0 + sx·size.x] × [c.1, c.1 + sy·size.y].
+                let (x0, y0) = (c.0.min(c.0 + sx * size.x), c.1.min(c.1 + sy * size.y));
+                let at = Vector3::new(x0 - b.min.x, y0 - b.min.y, -b.min.z);
+                c.0 += sx * (size.x + KITTING_GAP);
+                Isometry3::from_parts(Translation3::from(at), rotation)
             })
             .collect()
     }
 
-    /// The parts whose kitting pose is not on the table (the rows may run out of room).
+    /// The parts whose kitting pose is not on the table (a tray may run out of room).
     pub fn off_table(&self, asm: &Assembly, poses: &[Isometry3<f64>]) -> Vec<String> {
         let half = [self.table[0] / 2.0, self.table[1] / 2.0];
         asm.parts
@@ -104,7 +204,7 @@ impl Workcell {
             .filter(|(p, pose)| {
                 let mut q = (*p).clone();
                 q.pose = **pose;
-                world_aabb(&q).is_some_and(|b| {
+                crate::analyze::world_aabb(&q).is_some_and(|b| {
                     b.min.x < -half[0]
                         || b.max.x > half[0]
                         || b.min.y < -half[1]

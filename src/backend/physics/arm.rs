@@ -24,11 +24,13 @@ pub struct ArmBodies {
     /// The base pose in the world.
     pub base: Isometry3<f64>,
     /// Link bodies, joint 1 first.
-    links: [RigidBodyHandle; 6],
+    pub(super) links: [RigidBodyHandle; 6],
     /// The multibody joints, joint 1 first.
     joints: [MultibodyJointHandle; 6],
     /// The configuration the links were built at (motor angle 0).
     q0: Joints,
+    /// The gripper, once mounted.
+    pub(super) gripper: Option<super::gripper::GripperBodies>,
 }
 
 /// The joint frame of joint `i` (X along the joint axis, the z axis of DH frame `i - 1`).
@@ -85,6 +87,7 @@ impl CellWorld {
             links,
             joints: joints.try_into().expect("six joints"),
             q0: q,
+            gripper: None,
         });
         self.arms.len() - 1
     }
@@ -99,6 +102,26 @@ impl CellWorld {
                     l.joint
                         .data
                         .set_motor_position(JointAxis::AngX, target, STIFFNESS, DAMPING);
+                }
+            }
+        }
+    }
+
+    /// Sets the motor targets of arm `arm` to configuration `q` moving at velocity `qd` (rad/s):
+    /// the damping term then follows the trajectory's velocity instead of braking against it.
+    pub fn drive_arm_moving(&mut self, arm: usize, q: &Joints, qd: &Joints) {
+        let a = &self.arms[arm];
+        for (i, joint) in a.joints.iter().enumerate() {
+            if let Some((mb, link)) = self.world.multibody_joints.get_mut(*joint) {
+                if let Some(l) = mb.link_mut(link) {
+                    let target = (q[i] - a.q0[i]) as f32;
+                    l.joint.data.set_motor(
+                        JointAxis::AngX,
+                        target,
+                        qd[i] as f32,
+                        STIFFNESS,
+                        DAMPING,
+                    );
                 }
             }
         }

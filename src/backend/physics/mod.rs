@@ -12,6 +12,7 @@
 //! Lengths are metres; rapier's tolerances are scaled to centimetre parts (`length_unit`).
 
 mod arm;
+mod gripper;
 
 use std::collections::HashSet;
 
@@ -33,6 +34,8 @@ pub struct CellWorld {
     bodies: Vec<Option<RigidBodyHandle>>,
     /// Unordered body pairs whose contacts are not computed (mated parts).
     ignored: IgnoredPairs,
+    /// Part pairs (parent, child) whose meshes interfere when assembled (a press fit, a thread).
+    press_fits: HashSet<(usize, usize)>,
     /// Simulated time, seconds.
     time: f64,
     /// The arms.
@@ -40,6 +43,7 @@ pub struct CellWorld {
 }
 
 pub use arm::ArmBodies;
+pub use gripper::{GripperBodies, GripperSpec};
 
 /// Contact filter: pairs of bodies that are mated with each other.
 #[derive(Default)]
@@ -239,6 +243,7 @@ impl CellWorld {
         }
         let mut ignored = IgnoredPairs::default();
         let exact = Shapes::new(asm, asm.contact_tolerance);
+        let mut press_fits = HashSet::new();
         for r in &asm.relations {
             let (Some(a), Some(b)) = (bodies[r.parent], bodies[r.child]) else {
                 continue;
@@ -246,11 +251,15 @@ impl CellWorld {
             if interpenetrate(asm, &exact, &dynamic, cell, r.parent, r.child) {
                 ignored.0.insert(IgnoredPairs::key(a, b));
             }
+            if exact.interferes(r.parent, r.child) || exact.interferes(r.child, r.parent) {
+                press_fits.insert((r.parent, r.child));
+            }
         }
         CellWorld {
             world,
             bodies,
             ignored,
+            press_fits,
             time: 0.0,
             arms: Vec::new(),
         }
@@ -284,6 +293,12 @@ impl CellWorld {
         self.time
     }
 
+    /// The collider of a part (`None` without geometry).
+    fn part_collider(&self, part: usize) -> Option<ColliderHandle> {
+        let h = self.bodies.get(part).copied().flatten()?;
+        self.world.bodies.get(h)?.colliders().first().copied()
+    }
+
     /// The world pose of a part's frame (`None` without geometry).
     pub fn pose(&self, part: usize) -> Option<Isometry3<f64>> {
         let h = self.bodies.get(part).copied().flatten()?;
@@ -304,5 +319,101 @@ impl CellWorld {
     /// Removes a joint made by [`CellWorld::attach`].
     pub fn detach(&mut self, joint: ImpulseJointHandle) {
         self.world.impulse_joints.remove(joint, true);
+    }
+}
+
+/// Body bookkeeping for recording and securing, kept apart from the constructor.
+impl CellWorld {
+    /// Fixes `child` to `parent` at the relative pose `child_in_parent` (seats it exactly: a
+    /// screw pulled tight, a press fit); returns the joint.
+    pub fn attach_at(
+        &mut self,
+        parent: usize,
+        child: usize,
+        child_in_parent: &Isometry3<f64>,
+    ) -> Option<ImpulseJointHandle> {
+        let (a, b) = (self.bodies[parent]?, self.bodies[child]?);
+        let joint = FixedJointBuilder::new()
+            .local_frame1(to_pose(child_in_parent))
+            .local_frame2(Pose::IDENTITY);
+        Some(self.world.impulse_joints.insert(a, b, joint, true))
+    }
+
+    /// Seats `child` on `parent` at `child_in_parent`, free only to leave along `out` (a unit
+    /// vector in the parent frame): a prismatic joint with its lower limit at the seat. Used
+    /// where the contact between the two is filtered (a filled hole), so gravity cannot pull
+    /// the child through its parent, yet it is not held where nothing would hold it.
+    pub fn seat(
+        &mut self,
+        parent: usize,
+        child: usize,
+        child_in_parent: &Isometry3<f64>,
+        out: &nalgebra::Unit<nalgebra::Vector3<f64>>,
+    ) -> Option<ImpulseJointHandle> {
+        let (a, b) = (self.bodies[parent]?, self.bodies[child]?);
+        // A frame at the seat whose X axis is `out`, in both bodies' frames.
+        let turn = UnitQuaternion::rotation_between(&nalgebra::Vector3::x(), out)
+            .unwrap_or_else(|| {
+                UnitQuaternion::from_axis_angle(&nalgebra::Vector3::z_axis(), std::f64::consts::PI)
+            });
+        let frame1 = Isometry3::from_parts(child_in_parent.translation, turn);
+        let frame2 = child_in_parent.inverse() * frame1;
+        let joint = GenericJointBuilder::new(JointAxesMask::LOCKED_PRISMATIC_AXES)
+            .local_frame1(to_pose(&frame1))
+            .local_frame2(to_pose(&frame2))
+            .limits(JointAxis::LinX, [0.0, 1.0])
+            .build();
+        Some(self.world.impulse_joints.insert(a, b, joint, true))
+    }
+
+    /// Whether `child`'s mesh interferes with `parent`'s when assembled (a press fit, a thread).
+    pub fn is_press_fit(&self, parent: usize, child: usize) -> bool {
+        self.press_fits.contains(&(parent, child))
+    }
+
+    /// Whether the contacts between parts `a` and `b` are filtered.
+    pub fn is_filtered(&self, a: usize, b: usize) -> bool {
+        match (self.bodies.get(a).copied().flatten(), self.bodies.get(b).copied().flatten()) {
+            (Some(x), Some(y)) => self.ignored.0.contains(&IgnoredPairs::key(x, y)),
+            _ => false,
+        }
+    }
+
+    /// Every body's world pose for a replay frame: parts with geometry (model order), then per
+    /// arm its six links and its two pads.
+    pub fn body_poses(&self) -> Vec<Isometry3<f64>> {
+        let pose = |h: RigidBodyHandle| {
+            self.world
+                .bodies
+                .get(h)
+                .map(|b| from_pose(b.position()))
+                .unwrap_or_else(Isometry3::identity)
+        };
+        let mut out: Vec<Isometry3<f64>> = self.bodies.iter().flatten().map(|h| pose(*h)).collect();
+        for a in &self.arms {
+            out.extend(a.links.iter().map(|h| pose(*h)));
+            if let Some(g) = &a.gripper {
+                out.extend(g.pad_bodies().map(pose));
+            }
+        }
+        out
+    }
+
+    /// The names of [`CellWorld::body_poses`]' entries.
+    pub fn body_names(&self, asm: &Assembly) -> Vec<String> {
+        let mut out: Vec<String> = self
+            .bodies
+            .iter()
+            .zip(&asm.parts)
+            .filter(|(b, _)| b.is_some())
+            .map(|(_, p)| p.name.clone())
+            .collect();
+        for a in &self.arms {
+            out.extend((1..=6).map(|i| format!("{}/link{i}", a.name)));
+            if a.gripper.is_some() {
+                out.extend(["pad+x", "pad-x"].map(|p| format!("{}/{p}", a.name)));
+            }
+        }
+        out
     }
 }

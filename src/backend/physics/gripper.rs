@@ -1,0 +1,226 @@
+//! A parallel two-finger gripper (RG6-like) on an arm's flange: a palm fixed to the last link
+//! and two finger pads on prismatic multibody joints driven by force-limited position motors.
+//!
+//! The fingers open along the flange's X axis, which the pose chain aligns with the grasp
+//! pose's X axis (Sec. 5.1.1.1: a parallel gripper opens along the grasp's X). A grasp attaches
+//! the part to the flange with a fixed joint only once *both* pads touch it (a contact pair with
+//! active contacts in rapier's narrow phase), so a missed or one-sided grasp is seen, not
+//! assumed.
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use rapier3d::prelude::*;
+
+use super::{from_pose, to_pose, CellWorld};
+
+/// The gripper's dimensions (metres) and force.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GripperSpec {
+    /// Tool centre point: distance from the flange along its Z axis to the middle of the pads'
+    /// tips, where the grasp pose is.
+    pub tcp: f64,
+    /// Largest opening between the pads (the RG6's 150 mm stroke).
+    pub stroke: f64,
+    /// Pad size: thickness along the opening axis, width, length along the approach.
+    pub pad: [f64; 3],
+    /// Largest force of each finger motor, newtons (the RG6 grips with up to 120 N).
+    pub force: f64,
+}
+
+impl Default for GripperSpec {
+    fn default() -> Self {
+        GripperSpec {
+            tcp: 0.2,
+            stroke: 0.15,
+            pad: [0.008, 0.02, 0.03],
+            force: 120.0,
+        }
+    }
+}
+
+/// Finger motor gains: stiff enough to close within a fraction of a second, damped so the pads
+/// do not bounce off a part.
+const FINGER_STIFFNESS: f32 = 4.0e3;
+const FINGER_DAMPING: f32 = 2.0e2;
+/// Mass of one finger, kg.
+const FINGER_MASS: f32 = 0.1;
+
+/// One arm's gripper bodies.
+pub struct GripperBodies {
+    /// The spec it was built with.
+    pub spec: GripperSpec,
+    /// The palm collider (on the flange link).
+    pub palm: ColliderHandle,
+    /// The two pads: bodies, colliders and joints; the first opens along +X.
+    pads: [(RigidBodyHandle, ColliderHandle, MultibodyJointHandle); 2],
+    /// The fixed joint holding a grasped part, with the part index.
+    pub held: Option<(usize, ImpulseJointHandle)>,
+}
+
+impl GripperBodies {
+    /// The two pad bodies.
+    pub(super) fn pad_bodies(&self) -> impl Iterator<Item = RigidBodyHandle> + '_ {
+        self.pads.iter().map(|p| p.0)
+    }
+}
+
+impl GripperSpec {
+    /// The pad centre of finger `side` (+1 or −1) at opening `opening`, in the flange frame.
+    fn pad_pose(&self, side: f64, opening: f64) -> Isometry3<f64> {
+        let x = side * (opening / 2.0 + self.pad[0] / 2.0);
+        Isometry3::translation(x, 0.0, self.tcp - self.pad[2] / 2.0 + 0.002)
+    }
+}
+
+impl CellWorld {
+    /// Mounts a gripper on arm `arm`, open.
+    pub fn add_gripper(&mut self, arm: usize, spec: GripperSpec) {
+        let flange_body = self.arms[arm].links[5];
+        let flange = self.flange(arm).unwrap_or_else(Isometry3::identity);
+        let w = &mut self.world;
+        // The palm: the gripper body between the flange and the pads.
+        let palm_len = (spec.tcp - spec.pad[2]).max(0.02);
+        let palm = ColliderBuilder::cuboid(0.045, 0.03, (palm_len / 2.0) as f32)
+            .position(to_pose(&Isometry3::translation(0.0, 0.0, palm_len / 2.0)))
+            .density(0.0)
+            .friction(0.5);
+        let palm = w
+            .colliders
+            .insert_with_parent(palm, flange_body, &mut w.bodies);
+        let mut pads = Vec::new();
+        for side in [1.0, -1.0] {
+            let local = spec.pad_pose(side, spec.stroke);
+            let body = w.bodies.insert(
+                RigidBodyBuilder::dynamic()
+                    .pose(to_pose(&(flange * local)))
+                    .can_sleep(false)
+                    .additional_mass_properties(MassProperties::new(
+                        Vector::ZERO,
+                        FINGER_MASS,
+                        Vector::splat(1e-4),
+                    )),
+            );
+            let collider = ColliderBuilder::cuboid(
+                (spec.pad[0] / 2.0) as f32,
+                (spec.pad[1] / 2.0) as f32,
+                (spec.pad[2] / 2.0) as f32,
+            )
+            .density(0.0)
+            .friction(1.2);
+            let collider = w.colliders.insert_with_parent(collider, body, &mut w.bodies);
+            // The joint frame: X along the finger's opening direction, at the pad centre when
+            // fully open (motor position 0 = open, positive = closing).
+            let frame = local
+                * UnitQuaternion::from_axis_angle(
+                    &Vector3::z_axis(),
+                    if side > 0.0 { std::f64::consts::PI } else { 0.0 },
+                );
+            let joint = GenericJointBuilder::new(JointAxesMask::LOCKED_PRISMATIC_AXES)
+                .local_frame1(to_pose(&frame))
+                .local_frame2(to_pose(&(local.inverse() * frame)))
+                .contacts_enabled(false)
+                .limits(JointAxis::LinX, [0.0, (spec.stroke / 2.0) as f32])
+                .motor_position(JointAxis::LinX, 0.0, FINGER_STIFFNESS, FINGER_DAMPING)
+                .motor_max_force(JointAxis::LinX, spec.force as f32)
+                .build();
+            let Some(handle) = w.multibody_joints.insert(flange_body, body, joint, true) else {
+                continue;
+            };
+            pads.push((body, collider, handle));
+        }
+        if let Ok(pads) = <[_; 2]>::try_from(pads) {
+            self.arms[arm].gripper = Some(GripperBodies {
+                spec,
+                palm,
+                pads,
+                held: None,
+            });
+        }
+    }
+
+    /// Drives arm `arm`'s pads towards `opening` (metres between them, clamped to the stroke).
+    pub fn set_opening(&mut self, arm: usize, opening: f64) {
+        let Some(g) = &self.arms[arm].gripper else {
+            return;
+        };
+        let travel = ((g.spec.stroke - opening.clamp(0.0, g.spec.stroke)) / 2.0) as f32;
+        for (_, _, joint) in &g.pads {
+            if let Some((mb, link)) = self.world.multibody_joints.get_mut(*joint) {
+                if let Some(l) = mb.link_mut(link) {
+                    l.joint.data.set_motor_position(
+                        JointAxis::LinX,
+                        travel,
+                        FINGER_STIFFNESS,
+                        FINGER_DAMPING,
+                    );
+                }
+            }
+        }
+    }
+
+    /// The current opening of arm `arm`'s gripper, metres (from the pads' poses).
+    pub fn opening(&self, arm: usize) -> Option<f64> {
+        let g = self.arms[arm].gripper.as_ref()?;
+        let flange = self.flange(arm)?;
+        let x = |k: usize| -> Option<f64> {
+            let p = from_pose(self.world.bodies.get(g.pads[k].0)?.position());
+            Some((flange.inverse() * p).translation.x)
+        };
+        Some(x(0)? - x(1)? - g.spec.pad[0])
+    }
+
+    /// Whether each pad of arm `arm` touches part `part` (active contacts).
+    pub fn pad_contacts(&self, arm: usize, part: usize) -> [bool; 2] {
+        let (Some(g), Some(collider)) = (&self.arms[arm].gripper, self.part_collider(part)) else {
+            return [false; 2];
+        };
+        g.pads.map(|(_, pad, _)| {
+            self.world
+                .contact_pair(pad, collider)
+                .is_some_and(|c| c.has_any_active_contact())
+        })
+    }
+
+    /// Attaches `part` to arm `arm`'s flange where it is now (a grasp).
+    pub fn hold(&mut self, arm: usize, part: usize) -> bool {
+        let flange = self.arms[arm].links[5];
+        let Some(part_body) = self.bodies.get(part).copied().flatten() else {
+            return false;
+        };
+        let (Some(a), Some(b)) = (self.world.bodies.get(flange), self.world.bodies.get(part_body))
+        else {
+            return false;
+        };
+        let joint = FixedJointBuilder::new()
+            .local_frame1(a.position().inv_mul(b.position()))
+            .local_frame2(Pose::IDENTITY);
+        let handle = self
+            .world
+            .impulse_joints
+            .insert(flange, part_body, joint, true);
+        if let Some(g) = &mut self.arms[arm].gripper {
+            g.held = Some((part, handle));
+            true
+        } else {
+            self.world.impulse_joints.remove(handle, true);
+            false
+        }
+    }
+
+    /// Lets go of whatever arm `arm` holds (the fixed joint only; the pads stay where they are).
+    pub fn let_go(&mut self, arm: usize) -> Option<usize> {
+        let (part, joint) = self.arms[arm].gripper.as_mut()?.held.take()?;
+        self.world.impulse_joints.remove(joint, true);
+        Some(part)
+    }
+
+    /// The part arm `arm` holds, if any.
+    pub fn held(&self, arm: usize) -> Option<usize> {
+        self.arms[arm].gripper.as_ref()?.held.map(|(p, _)| p)
+    }
+
+    /// The pose of the tool centre point of arm `arm` in the world.
+    pub fn tcp(&self, arm: usize) -> Option<Isometry3<f64>> {
+        let tcp = self.arms[arm].gripper.as_ref()?.spec.tcp;
+        Some(self.flange(arm)? * Translation3::new(0.0, 0.0, tcp))
+    }
+}

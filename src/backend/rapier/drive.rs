@@ -1,0 +1,210 @@
+//! Moving the arms: inverse kinematics for flange targets, joint-space and straight moves
+//! followed by the joint motors at the velocity and acceleration limits, and closed-loop fine
+//! placement of a held part (the last millimetre is measured, as a force/vision-guided
+//! insertion would, not trusted to the motors' stiffness).
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+
+use super::RapierBackend;
+use crate::backend::motion::{self, Limits, Trajectory};
+use crate::backend::physics::DT;
+use crate::backend::Failure;
+use crate::kinematics::{pose_error, Joints, Ur};
+
+/// Largest joint step between two IK solutions of a straight move before it counts as a
+/// branch flip (the straight line passes a singularity), radians.
+const FLIP: f64 = 0.6;
+/// Straight moves are cut into steps of at most this length (m) and angle (rad).
+const STRAIGHT_STEP: (f64, f64) = (0.005, 0.05);
+/// Fine placement stops within this position (m) and angle (rad) error.
+const FINE: (f64, f64) = (1.5e-4, 0.1f64.to_radians());
+
+impl RapierBackend<'_> {
+    /// Runs the physics for `seconds` with every arm holding its command.
+    pub(super) fn settle(&mut self, seconds: f64) -> Result<(), Failure> {
+        let steps = (seconds / DT).round() as usize;
+        for _ in 0..steps {
+            self.step(None)?;
+        }
+        Ok(())
+    }
+
+    /// One physics step; `moving` = (arm, q, qd) for the arm on a trajectory.
+    fn step(&mut self, moving: Option<(usize, Joints, Joints)>) -> Result<(), Failure> {
+        let commands: Vec<Joints> = self.arms.iter().map(|a| a.q).collect();
+        let world = self.world()?;
+        for (i, q) in commands.iter().enumerate() {
+            match moving {
+                Some((m, q, qd)) if m == i => world.drive_arm_moving(i, &q, &qd),
+                _ => world.drive_arm(i, q),
+            }
+        }
+        world.run(DT);
+        let t = world.time();
+        if self.replay.due(t) {
+            let poses = self.world.as_ref().map(|w| w.body_poses()).unwrap_or_default();
+            self.replay.push(t, &poses);
+        }
+        Ok(())
+    }
+
+    /// The commanded flange pose of `arm` in the world.
+    pub(super) fn flange_commanded(&self, arm: usize) -> Isometry3<f64> {
+        let a = &self.arms[arm];
+        a.base * Ur::UR5.forward(&a.q)
+    }
+
+    /// The measured flange pose of `arm` in the world.
+    pub(super) fn flange_measured(&self, arm: usize) -> Isometry3<f64> {
+        self.world
+            .as_ref()
+            .and_then(|w| w.flange(arm))
+            .unwrap_or_else(|| self.flange_commanded(arm))
+    }
+
+    /// The configuration putting `arm`'s flange at `flange` (world), nearest `near`.
+    pub(super) fn ik(
+        &self,
+        arm: usize,
+        flange: &Isometry3<f64>,
+        near: &Joints,
+    ) -> Result<Joints, Failure> {
+        let a = &self.arms[arm];
+        Ur::UR5
+            .nearest(&(a.base.inverse() * flange), near, &a.selection)
+            .map_err(|e| {
+                let p = flange.translation.vector;
+                Failure::Unreachable(format!(
+                    "{} arm cannot put its flange at ({:.3}, {:.3}, {:.3}) m: {e}",
+                    a.name, p.x, p.y, p.z
+                ))
+            })
+    }
+
+    /// Follows the joint path `path` (starting at the arm's command) with `arm`, at `scale` of
+    /// the limits, then lets the motors settle briefly.
+    pub(super) fn follow(&mut self, arm: usize, path: &[Joints], scale: f64) -> Result<(), Failure> {
+        let trajectory = Trajectory::with_scale(path, &Limits::UR5, scale);
+        let duration = trajectory.duration();
+        let mut t = 0.0;
+        while t < duration {
+            t = (t + DT).min(duration);
+            let q = trajectory.sample(t);
+            let ahead = trajectory.sample((t + DT).min(duration));
+            let qd: Joints = std::array::from_fn(|i| (ahead[i] - q[i]) / DT);
+            self.arms[arm].q = q;
+            self.step(Some((arm, q, qd)))?;
+        }
+        if let Some(last) = path.last() {
+            self.arms[arm].q = *last;
+        }
+        self.settle(0.15)
+    }
+
+    /// A joint-space move of `arm` to the configuration reaching `flange`, around obstacles
+    /// when the straight joint path collides.
+    pub(super) fn move_to(&mut self, arm: usize, flange: &Isometry3<f64>) -> Result<(), Failure> {
+        let q = self.ik(arm, flange, &self.arms[arm].q)?;
+        self.move_joints(arm, &q)
+    }
+
+    /// A joint-space move of `arm` to `goal`.
+    pub(super) fn move_joints(&mut self, arm: usize, goal: &Joints) -> Result<(), Failure> {
+        let start = self.arms[arm].q;
+        let path = self.plan_path(arm, &start, goal)?;
+        self.follow(arm, &path, 1.0)
+    }
+
+    /// The collision-checked joint path from `start` to `goal`.
+    fn plan_path(&mut self, arm: usize, start: &Joints, goal: &Joints) -> Result<Vec<Joints>, Failure> {
+        let scene = self.collision_scene(arm);
+        let others: Vec<Joints> = self.arms.iter().map(|a| a.q).collect();
+        let options = motion::RrtOptions {
+            seed: self.options.seed ^ (self.outcomes.len() as u64) << 8,
+            ..motion::RrtOptions::default()
+        };
+        motion::plan(&scene.world, arm, start, goal, &others, &scene.held, &scene.ignore(), &options)
+            .map_err(|e| match e {
+                motion::PlanError::NotFound { .. } => Failure::PathNotFound(format!(
+                    "{} arm: {e}",
+                    self.arms[arm].name
+                )),
+                _ => Failure::Collision(format!("{} arm: {e}", self.arms[arm].name)),
+            })
+    }
+
+    /// A straight move of `arm`'s flange to `flange` with constant-rate orientation change, at
+    /// `scale` of the limits.
+    pub(super) fn move_straight(
+        &mut self,
+        arm: usize,
+        flange: &Isometry3<f64>,
+        scale: f64,
+    ) -> Result<(), Failure> {
+        let from = self.flange_commanded(arm);
+        let (dp, da) = pose_error(&from, flange);
+        let n = ((dp / STRAIGHT_STEP.0).max(da / STRAIGHT_STEP.1).ceil() as usize).max(1);
+        let mut path = vec![self.arms[arm].q];
+        for k in 1..=n {
+            let s = k as f64 / n as f64;
+            let p = from.translation.vector.lerp(&flange.translation.vector, s);
+            let r = from.rotation.slerp(&flange.rotation, s);
+            let pose = Isometry3::from_parts(Translation3::from(p), r);
+            let last = *path.last().expect("starts with the current command");
+            let q = self.ik(arm, &pose, &last)?;
+            let jump = (0..6).map(|i| (q[i] - last[i]).abs()).fold(0.0, f64::max);
+            if jump > FLIP {
+                return Err(Failure::Unreachable(format!(
+                    "{} arm: the straight move passes a singularity (a {jump:.2} rad joint jump)",
+                    self.arms[arm].name
+                )));
+            }
+            path.push(q);
+        }
+        self.follow(arm, &path, scale)
+    }
+
+    /// Moves held `part` to `target` (world) within the fine tolerance by measuring and
+    /// correcting, at most a few times; returns the remaining (position, angle) error.
+    pub(super) fn place_precisely(
+        &mut self,
+        arm: usize,
+        part: usize,
+        target: &Isometry3<f64>,
+    ) -> Result<(f64, f64), Failure> {
+        let mut error = (f64::INFINITY, f64::INFINITY);
+        for _ in 0..5 {
+            let Some(seen) = self.world.as_ref().and_then(|w| w.pose(part)) else {
+                break;
+            };
+            error = pose_error(&seen, target);
+            if error.0 <= FINE.0 && error.1 <= FINE.1 {
+                break;
+            }
+            let measured = self.flange_measured(arm);
+            let in_hand = measured.inverse() * seen;
+            let needed = target * in_hand.inverse();
+            let correction = needed * measured.inverse();
+            let command = correction * self.flange_commanded(arm);
+            self.move_straight(arm, &command, 0.2)?;
+            self.settle(0.2)?;
+        }
+        Ok(error)
+    }
+
+    /// The pose of `flange` turned about the world axis through `point` along `axis` by
+    /// `angle` and moved by `advance` (a screw motion).
+    pub(super) fn screwed(
+        pose: &Isometry3<f64>,
+        point: &nalgebra::Point3<f64>,
+        axis: &nalgebra::Unit<nalgebra::Vector3<f64>>,
+        angle: f64,
+        advance: f64,
+    ) -> Isometry3<f64> {
+        let turn = UnitQuaternion::from_axis_angle(axis, angle);
+        let about = Translation3::from(point.coords)
+            * turn
+            * Translation3::from(-point.coords);
+        Translation3::from(axis.into_inner() * advance) * about * pose
+    }
+}

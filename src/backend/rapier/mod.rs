@@ -1,0 +1,426 @@
+//! The rapier3d dual-arm backend: every skill carried out by UR5 multibodies on joint motors
+//! with parallel grippers, in a physics cell where parts are dynamic bodies under gravity
+//! ([`crate::backend::physics`]), and the outcome measured, not assumed.
+//!
+//! A command becomes motion through the pose chain of Sec. 7.3 ([`crate::kinematics::poses`]):
+//! grasp and insert end-effector poses (Eq. 7.1–7.3), a pre-contact pose outside the grown
+//! bounding box (Eq. 7.4–7.8), the nearest inverse-kinematics branch within the half ranges,
+//! joint-space moves between pre-contact poses and straight, constant-orientation moves along
+//! the approach. Each skill then reports what the cell shows: which arm holds what (a grasp
+//! holds only when both pads touch the part), which parts are at their assembled pose relative to
+//! the grounded part, and pose errors against the skill's predicted effect. Faults can be
+//! injected ([`RapierOptions`]): kitting pose noise, grasp pose noise, a forced slip.
+
+mod drive;
+pub mod report;
+mod skills;
+
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+
+use nalgebra::{Isometry3, Translation3, Vector3};
+use rand::{Rng, SeedableRng};
+use rapier3d::prelude::ImpulseJointHandle;
+
+use super::physics::{CellWorld, GripperSpec};
+use super::workcell::Workcell;
+use super::{Command, ExecutionBackend, Failure, Observation, Scene};
+use crate::analyze::Analysis;
+use crate::kinematics::{HalfRanges, Joints, Selection, Ur};
+use crate::model::Assembly;
+pub use report::{PartOutcome, Replay, SkillOutcome};
+
+/// How the backend runs, and which faults it injects.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RapierOptions {
+    /// The cell; `None` builds [`Workcell::for_assembly`].
+    pub workcell: Option<Workcell>,
+    /// The grippers.
+    pub gripper: GripperSpec,
+    /// Seed of every random choice (noise, the slip, the sampling planner).
+    pub seed: u64,
+    /// Kitting pose noise: each part's x and y offset uniformly within ± this, metres.
+    pub part_noise: f64,
+    /// Grasp noise: each grasp's position offset along the grasp's X and Y within ± this, m.
+    pub grasp_noise: f64,
+    /// The grasp (1-based count over the run) whose part slips out of the gripper while lifting.
+    pub forced_slip: Option<usize>,
+    /// Thread pitch for Screw and Unscrew, metres (one turn advances one pitch).
+    pub pitch: f64,
+    /// Replay frames per simulated second (0: no replay).
+    pub frame_rate: f64,
+    /// A part counts as at its pose within this distance (m) and angle (rad).
+    pub tolerance: (f64, f64),
+}
+
+impl Default for RapierOptions {
+    fn default() -> Self {
+        RapierOptions {
+            workcell: None,
+            gripper: GripperSpec::default(),
+            seed: 1,
+            part_noise: 0.0,
+            grasp_noise: 0.0,
+            forced_slip: None,
+            pitch: 0.001,
+            frame_rate: 30.0,
+            tolerance: (1e-3, 1f64.to_radians()),
+        }
+    }
+}
+
+/// One arm's controller state.
+struct Arm {
+    name: String,
+    base: Isometry3<f64>,
+    /// The commanded configuration.
+    q: Joints,
+    /// Where it waits between skills.
+    home: Joints,
+    selection: Selection,
+}
+
+/// The rapier3d backend over one assembly's model and analysis.
+pub struct RapierBackend<'a> {
+    asm: &'a Assembly,
+    analysis: &'a Analysis,
+    options: RapierOptions,
+    cell: Workcell,
+    world: Option<CellWorld>,
+    names: HashMap<String, usize>,
+    arms: Vec<Arm>,
+    /// Child → (parent, the joint that secures or seats it).
+    links: HashMap<usize, (usize, ImpulseJointHandle)>,
+    /// Inserted (child, parent) pairs, and delivered ones.
+    inserted: BTreeSet<(usize, usize)>,
+    /// Parts whose screw was loosened.
+    loosened: BTreeSet<usize>,
+    /// Grasps so far (for the forced slip).
+    grasps: usize,
+    rng: rand::rngs::StdRng,
+    /// Per executed skill.
+    pub outcomes: Vec<SkillOutcome>,
+    /// Things seen that are not failures (a released part that moved, pairs filtered).
+    pub findings: Vec<String>,
+    replay: Replay,
+    /// Which arm picks each part first (kitting trays), set before `reset`.
+    pickers: Vec<Option<usize>>,
+}
+
+impl<'a> RapierBackend<'a> {
+    /// A backend for `asm` (with its `analysis`); `pickers[k]` is the arm that grasps part `k`
+    /// first ([`super::pickers`]), which decides its kitting tray.
+    pub fn new(
+        asm: &'a Assembly,
+        analysis: &'a Analysis,
+        pickers: Vec<Option<usize>>,
+        options: RapierOptions,
+    ) -> Self {
+        let cell = options
+            .workcell
+            .clone()
+            .unwrap_or_else(|| Workcell::for_assembly(asm));
+        RapierBackend {
+            asm,
+            analysis,
+            rng: rand::rngs::StdRng::seed_from_u64(options.seed),
+            options,
+            cell,
+            world: None,
+            names: asm
+                .parts
+                .iter()
+                .enumerate()
+                .map(|(k, p)| (p.name.clone(), k))
+                .collect(),
+            arms: Vec::new(),
+            links: HashMap::new(),
+            inserted: BTreeSet::new(),
+            loosened: BTreeSet::new(),
+            grasps: 0,
+            outcomes: Vec::new(),
+            findings: Vec::new(),
+            replay: Replay::default(),
+            pickers,
+        }
+    }
+
+    /// The cell in use.
+    pub fn workcell(&self) -> &Workcell {
+        &self.cell
+    }
+
+    /// Simulated seconds so far.
+    pub fn sim_time(&self) -> f64 {
+        self.world.as_ref().map_or(0.0, CellWorld::time)
+    }
+
+    /// The recorded trajectories.
+    pub fn replay(&self) -> &Replay {
+        &self.replay
+    }
+
+    /// Per part, its final pose error relative to the grounded part, and whether it is secured.
+    pub fn part_outcomes(&self) -> Vec<PartOutcome> {
+        let Some(w) = &self.world else {
+            return Vec::new();
+        };
+        let ground = self.asm.parts.iter().position(|p| p.grounded);
+        self.asm
+            .parts
+            .iter()
+            .enumerate()
+            .map(|(k, p)| {
+                let error = ground.and_then(|g| {
+                    let (pg, pk) = (w.pose(g)?, w.pose(k)?);
+                    let seen = pg.inverse() * pk;
+                    let want = self.asm.parts[g].pose.inverse() * p.pose;
+                    Some(crate::kinematics::pose_error(&seen, &want))
+                });
+                PartOutcome {
+                    name: p.name.clone(),
+                    position_error_mm: error.map(|e| e.0 * 1e3),
+                    angle_error_deg: error.map(|e| e.1.to_degrees()),
+                    secured: p.grounded || self.links.contains_key(&k),
+                    within_tolerance: error.is_some_and(|e| {
+                        e.0 <= self.options.tolerance.0 && e.1 <= self.options.tolerance.1
+                    }),
+                }
+            })
+            .collect()
+    }
+
+    fn part(&self, name: Option<&str>) -> Result<usize, Failure> {
+        let name = name.ok_or_else(|| Failure::Invalid("the skill names no part".into()))?;
+        self.names
+            .get(name)
+            .copied()
+            .ok_or_else(|| Failure::Invalid(format!("no part `{name}` in the cell")))
+    }
+
+    fn arm(&self, name: &str) -> Result<usize, Failure> {
+        self.arms
+            .iter()
+            .position(|a| a.name == name)
+            .ok_or_else(|| Failure::Invalid(format!("no arm `{name}` in the cell")))
+    }
+
+    fn world(&mut self) -> Result<&mut CellWorld, Failure> {
+        self.world
+            .as_mut()
+            .ok_or_else(|| Failure::Invalid("the scene is not set up (reset first)".into()))
+    }
+
+    /// Whether part `k` is at its assembled pose relative to the grounded part.
+    fn at_final(&self, k: usize) -> bool {
+        let (Some(w), Some(g)) = (&self.world, self.asm.parts.iter().position(|p| p.grounded))
+        else {
+            return false;
+        };
+        let (Some(pg), Some(pk)) = (w.pose(g), w.pose(k)) else {
+            return false;
+        };
+        let want = self.asm.parts[g].pose.inverse() * self.asm.parts[k].pose;
+        let (dp, da) = crate::kinematics::pose_error(&(pg.inverse() * pk), &want);
+        dp <= self.options.tolerance.0 && da <= self.options.tolerance.1
+    }
+
+    /// Whether `child` sits at its assembled pose relative to `parent`.
+    fn mated(&self, child: usize, parent: usize) -> bool {
+        let Some(w) = &self.world else { return false };
+        let (Some(pp), Some(pc)) = (w.pose(parent), w.pose(child)) else {
+            return false;
+        };
+        let want = self.asm.parts[parent].pose.inverse() * self.asm.parts[child].pose;
+        let (dp, da) = crate::kinematics::pose_error(&(pp.inverse() * pc), &want);
+        // Twice the placement tolerance: a free part on its parent may settle a little.
+        dp <= 2.0 * self.options.tolerance.0 && da <= 2.0 * self.options.tolerance.1
+    }
+
+    fn observe(&self, duration: f64) -> Observation {
+        let Some(w) = &self.world else {
+            return Observation::default();
+        };
+        let name = |k: usize| self.asm.parts[k].name.clone();
+        let holding = self
+            .arms
+            .iter()
+            .enumerate()
+            .map(|(i, a)| (a.name.clone(), w.held(i).map(name)))
+            .collect();
+        let placed = (0..self.asm.parts.len())
+            .filter(|&k| self.at_final(k))
+            .map(name)
+            .collect();
+        let attached = self
+            .inserted
+            .iter()
+            .filter(|(c, p)| self.mated(*c, *p))
+            .map(|(c, p)| (name(*c), name(*p)))
+            .collect();
+        let poses: BTreeMap<String, Isometry3<f64>> = (0..self.asm.parts.len())
+            .filter_map(|k| Some((name(k), w.pose(k)?)))
+            .collect();
+        Observation {
+            holding,
+            placed,
+            attached,
+            duration,
+            poses,
+        }
+    }
+
+    /// The arms' home configurations: the tool pointing down above the arm's side of the build
+    /// point, elbow up.
+    fn home(ur: &Ur, base: &Isometry3<f64>, toward: &Vector3<f64>, sel: &Selection) -> Joints {
+        let down = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+        let at = base.translation.vector + 0.45 * toward + Vector3::new(0.0, 0.0, 0.45);
+        let flange = base.inverse() * Isometry3::from_parts(Translation3::from(at), down);
+        let guess = [0.0, -1.6, 1.6, -1.57, -1.57, 0.0];
+        ur.nearest(&flange, &guess, sel).unwrap_or(guess)
+    }
+}
+
+impl ExecutionBackend for RapierBackend<'_> {
+    fn name(&self) -> &str {
+        "rapier"
+    }
+
+    fn reset(&mut self, scene: &Scene) -> Result<(), Failure> {
+        let asm = self.asm;
+        let mut poses = self.cell.kitting_poses(asm, &self.pickers);
+        let off = self.cell.off_table(asm, &poses);
+        if !off.is_empty() {
+            return Err(Failure::Invalid(format!(
+                "the kitting trays run off the table for {}",
+                off.join(", ")
+            )));
+        }
+        let noise = self.options.part_noise;
+        if noise > 0.0 {
+            // A delivered part moves with its carrier.
+            let carrier: HashMap<usize, usize> = scene
+                .attached
+                .iter()
+                .filter_map(|(c, p)| Some((*self.names.get(c)?, *self.names.get(p)?)))
+                .collect();
+            let offsets: Vec<Translation3<f64>> = (0..asm.parts.len())
+                .map(|_| {
+                    let dx = self.rng.random_range(-noise..=noise);
+                    let dy = self.rng.random_range(-noise..=noise);
+                    Translation3::new(dx, dy, 0.0)
+                })
+                .collect();
+            for (k, p) in asm.parts.iter().enumerate() {
+                let mut root = k;
+                for _ in 0..asm.parts.len() {
+                    match carrier.get(&root) {
+                        Some(&c) => root = c,
+                        None => break,
+                    }
+                }
+                if !asm.parts[root].grounded && !p.grounded {
+                    poses[k] = offsets[root] * poses[k];
+                }
+            }
+        }
+        let fixed: Vec<bool> = asm.parts.iter().map(|p| p.grounded).collect();
+        let mut world = CellWorld::new(asm, self.analysis, &self.cell, &poses, &fixed);
+        let build = self.cell.assembly_location.translation.vector;
+        self.arms.clear();
+        for (i, name) in scene.arms.iter().enumerate() {
+            let Some((_, base)) = self
+                .cell
+                .arm_bases
+                .iter()
+                .find(|(n, _)| n == name)
+                .or_else(|| self.cell.arm_bases.get(i))
+            else {
+                return Err(Failure::Invalid(format!(
+                    "the cell has {} arm bases, the plan needs arm `{name}`",
+                    self.cell.arm_bases.len()
+                )));
+            };
+            // Half ranges: the shoulder faces the middle of the build point and the arm's tray.
+            let tray = self.cell.trays.get(i).map_or(build, |(x, y)| {
+                Vector3::new((x[0] + x[1]) / 2.0, (y[0] + y[1]) / 2.0, 0.0)
+            });
+            let toward = ((build - base.translation.vector).normalize()
+                + (tray - base.translation.vector).normalize())
+            .normalize();
+            let local = base.rotation.inverse() * toward;
+            let sel = Selection {
+                weights: [1.5, 1.5, 1.0, 0.6, 0.6, 0.3],
+                half_ranges: Some(HalfRanges::facing(local.y.atan2(local.x))),
+            };
+            let to_build = (build - base.translation.vector).normalize();
+            let home = Self::home(&Ur::UR5, base, &to_build, &sel);
+            let index = world.add_arm(name, *base, home);
+            world.add_gripper(index, self.options.gripper);
+            self.arms.push(Arm {
+                name: name.clone(),
+                base: *base,
+                q: home,
+                home,
+                selection: sel,
+            });
+        }
+        self.links.clear();
+        self.inserted.clear();
+        self.loosened.clear();
+        for (c, p) in &scene.attached {
+            let (Some(&c), Some(&p)) = (self.names.get(c), self.names.get(p)) else {
+                return Err(Failure::Invalid(format!("no part `{c}` or `{p}` in the cell")));
+            };
+            if let Some(j) = world.attach(p, c) {
+                self.links.insert(c, (p, j));
+            }
+            self.inserted.insert((c, p));
+        }
+        self.replay = Replay::new(world.body_names(asm), self.options.frame_rate);
+        self.world = Some(world);
+        self.outcomes.clear();
+        self.findings.clear();
+        self.grasps = 0;
+        // Let the scene settle with the arms at home.
+        self.settle(0.5)?;
+        let moved: Vec<String> = (0..asm.parts.len())
+            .filter(|&k| {
+                let w = self.world.as_ref().expect("set above");
+                w.pose(k)
+                    .is_some_and(|p| crate::kinematics::pose_error(&p, &poses[k]).0 > 2e-3)
+            })
+            .map(|k| asm.parts[k].name.clone())
+            .collect();
+        if !moved.is_empty() {
+            self.findings.push(format!(
+                "kitting scene: {} moved more than 2 mm while settling",
+                moved.join(", ")
+            ));
+        }
+        let filtered: Vec<String> = self
+            .world
+            .as_ref()
+            .expect("set above")
+            .filtered_pairs()
+            .into_iter()
+            .map(|(a, b)| format!("{}–{}", asm.parts[a].name, asm.parts[b].name))
+            .collect();
+        if !filtered.is_empty() {
+            self.findings.push(format!(
+                "contacts filtered (mated, overlapping when assembled): {}",
+                filtered.join(", ")
+            ));
+        }
+        Ok(())
+    }
+
+    fn execute(&mut self, c: &Command) -> Result<Observation, Failure> {
+        let start = self.sim_time();
+        let result = self.run_skill(c);
+        let end = self.sim_time();
+        let outcome = self.outcome(c, start, end, &result);
+        self.outcomes.push(outcome);
+        result?;
+        Ok(self.observe(end - start))
+    }
+}
