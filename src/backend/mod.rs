@@ -7,6 +7,7 @@
 //! measured, a failure says why — and [`SymbolicBackend`] implements it exactly, so the whole
 //! loop runs without physics.
 
+pub mod motion;
 pub mod physics;
 pub mod scene;
 mod symbolic;

@@ -1,0 +1,416 @@
+//! A kinematic collision model of UR5 arms, their tools, carried parts and static obstacles.
+//!
+//! Every link is a capsule (the base column a cylinder, the flange a disc) placed by forward
+//! kinematics: no dynamics, no contact forces, only "would these shapes come closer than the
+//! margin at this configuration". The capsules follow the real UR5 rather than the DH skeleton:
+//! the DH model nets the real 0.13585 m shoulder offset and −0.1197 m elbow offset along the
+//! joint-2 axis into `d4` = 0.10915 m, so the upper arm here runs 0.13585 m along that axis and
+//! the forearm 0.01615 m. Radii (0.075 m base and shoulder, 0.06 m upper arm, 0.045 m forearm
+//! and wrist) enclose the housings, so the model errs towards reporting a collision.
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use parry3d::bounding_volume::BoundingVolume;
+use parry3d::math::{Pose, Rot3, Vector};
+use parry3d::query;
+use parry3d::shape::SharedShape;
+
+use crate::kinematics::{Joints, Ur};
+
+/// The index [`ArmModel::shapes`] gives the tool's shapes (links are 0…6).
+pub const TOOL: usize = 7;
+
+/// The real UR5's shoulder offset along the joint-2 axis, metres: where the upper arm runs.
+const SHOULDER_OFFSET: f64 = 0.13585;
+/// The real UR5's wrist-1 offset from the forearm along the joint-4 axis, metres.
+const WRIST_OFFSET: f64 = 0.093;
+
+/// One arm for collision checking: its kinematics, where it stands and what it carries on its
+/// flange.
+#[derive(Debug, Clone)]
+pub struct ArmModel {
+    /// The arm's name, used in [`Hit`] messages ("left link 3 and table").
+    pub name: String,
+    /// The arm's kinematics (DH parameters and joint limits).
+    pub ur: Ur,
+    /// The arm's base frame in the world.
+    pub base: Isometry3<f64>,
+    /// Gripper shapes, each posed in the flange frame (DH frame 6).
+    pub tool: Vec<(Isometry3<f64>, SharedShape)>,
+}
+
+/// A static shape in the cell: a table, a fixture, a placed part.
+#[derive(Debug, Clone)]
+pub struct Obstacle {
+    /// The name [`Hit`] reports and `ignore` lists match ("table" is special, see
+    /// [`CollisionWorld::check`]).
+    pub label: String,
+    /// The shape's pose in the world.
+    pub pose: Isometry3<f64>,
+    /// The shape, in metres.
+    pub shape: SharedShape,
+}
+
+/// A part carried by an arm: it moves with that arm's flange.
+#[derive(Debug, Clone)]
+pub struct Held {
+    /// Index of the carrying arm in [`CollisionWorld::arms`].
+    pub arm: usize,
+    /// The part's shape, in metres.
+    pub shape: SharedShape,
+    /// The shape's pose in the flange frame.
+    pub in_flange: Isometry3<f64>,
+    /// The part's name, for [`Hit`] messages.
+    pub label: String,
+}
+
+/// Why a configuration is not free: the first pair of shapes found too close.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Hit {
+    /// The two things that collide, e.g. "left link 3 and table".
+    pub what: String,
+}
+
+impl std::fmt::Display for Hit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.what)
+    }
+}
+
+impl std::error::Error for Hit {}
+
+/// Arms, obstacles and a safety margin: everything a configuration is checked against.
+#[derive(Debug, Clone)]
+pub struct CollisionWorld {
+    /// Every arm in the cell.
+    pub arms: Vec<ArmModel>,
+    /// Every static shape.
+    pub obstacles: Vec<Obstacle>,
+    /// Shapes closer than this count as colliding, metres (≤ 0: only overlap counts).
+    pub margin: f64,
+}
+
+/// An nalgebra pose (metres) as parry's single-precision pose (metres, no scaling).
+pub fn to_parry(iso: &Isometry3<f64>) -> Pose {
+    let t = iso.translation.vector;
+    let q = iso.rotation.quaternion();
+    Pose::from_parts(
+        Vector::new(t.x as f32, t.y as f32, t.z as f32),
+        Rot3::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32).normalize(),
+    )
+}
+
+fn capsule_z(z0: f64, z1: f64, radius: f64) -> SharedShape {
+    capsule([0.0, 0.0, z0], [0.0, 0.0, z1], radius)
+}
+
+fn capsule(a: [f64; 3], b: [f64; 3], radius: f64) -> SharedShape {
+    let v = |p: [f64; 3]| Vector::new(p[0] as f32, p[1] as f32, p[2] as f32);
+    SharedShape::capsule(v(a), v(b), radius as f32)
+}
+
+/// A cylinder along Z from `z0` to `z1` of the frame it is placed in: (local pose, shape).
+fn cylinder_z(z0: f64, z1: f64, radius: f64) -> (Isometry3<f64>, SharedShape) {
+    let pose = Isometry3::from_parts(
+        Translation3::new(0.0, 0.0, 0.5 * (z0 + z1)),
+        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2),
+    );
+    (
+        pose,
+        SharedShape::cylinder((0.5 * (z1 - z0)).abs() as f32, radius as f32),
+    )
+}
+
+impl ArmModel {
+    /// A bare arm (no tool) named `name` standing at `base`.
+    pub fn new(name: &str, ur: Ur, base: Isometry3<f64>) -> ArmModel {
+        ArmModel {
+            name: name.to_string(),
+            ur,
+            base,
+            tool: Vec::new(),
+        }
+    }
+
+    /// The arm's collision shapes at `q`, each as (link, world pose, shape): link 0 is the base
+    /// column, 1…6 the links moved by joints 1…6 (a link may have several shapes), [`TOOL`] the
+    /// tool's shapes. See the module documentation for the approximation.
+    pub fn shapes(&self, q: &Joints) -> Vec<(usize, Isometry3<f64>, SharedShape)> {
+        let ur = &self.ur;
+        let f = ur.frames(q);
+        let w = |k: usize| self.base * f[k];
+        let forearm = ur.d4 - WRIST_OFFSET;
+        let (base_pose, base_shape) = cylinder_z(0.0, ur.d1, 0.075);
+        let (flange_pose, flange_shape) = cylinder_z(-0.01, 0.0, 0.0315);
+        let mut out = vec![
+            (0, self.base * base_pose, base_shape),
+            (1, w(0), capsule_z(0.0, SHOULDER_OFFSET, 0.075)),
+            (
+                2,
+                w(1),
+                capsule(
+                    [-ur.a2, 0.0, SHOULDER_OFFSET],
+                    [0.0, 0.0, SHOULDER_OFFSET],
+                    0.06,
+                ),
+            ),
+            (2, w(1), capsule_z(forearm, SHOULDER_OFFSET, 0.06)),
+            (
+                3,
+                w(2),
+                capsule([-ur.a3, 0.0, forearm], [0.0, 0.0, forearm], 0.045),
+            ),
+            (4, w(2), capsule_z(forearm, ur.d4, 0.045)),
+            (4, w(3), capsule_z(0.0, ur.d5, 0.045)),
+            (5, w(4), capsule_z(0.0, (ur.d6 - 0.045).max(0.0), 0.045)),
+            (6, w(5) * flange_pose, flange_shape),
+        ];
+        let flange = w(5);
+        out.extend(
+            self.tool
+                .iter()
+                .map(|(pose, shape)| (TOOL, flange * pose, shape.clone())),
+        );
+        out
+    }
+}
+
+/// What a body in a check belongs to.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Owner {
+    /// Link or [`TOOL`] of an arm: (arm, link).
+    Link(usize, usize),
+    /// A held part: (arm, index into `held`).
+    Held(usize, usize),
+    /// An obstacle: index into `obstacles`.
+    Obstacle(usize),
+}
+
+struct Body {
+    owner: Owner,
+    pose: Pose,
+    shape: SharedShape,
+    aabb: parry3d::bounding_volume::Aabb,
+}
+
+fn finite_pose(iso: &Isometry3<f64>) -> bool {
+    iso.translation.vector.iter().all(|x| x.is_finite())
+        && iso.rotation.coords.iter().all(|x| x.is_finite())
+}
+
+/// Whether the moving arm's own bodies `a` and `b` are a pair worth checking: links at least two
+/// apart, except the base column and the upper arm (they touch at the shoulder by
+/// construction), the wrist group 4–6 among itself and against the tool and held parts (the
+/// wrist cannot bring them together), and a held part against its own tool.
+fn self_pair(a: Owner, b: Owner) -> bool {
+    let wrist_or_tool = |l: usize| l >= 4;
+    match (a, b) {
+        (Owner::Link(_, i), Owner::Link(_, j)) => {
+            let (i, j) = (i.min(j), i.max(j));
+            j - i >= 2 && (i, j) != (0, 2) && !(i >= 4 && j >= 4)
+        }
+        (Owner::Link(_, l), Owner::Held(..)) | (Owner::Held(..), Owner::Link(_, l)) => {
+            !wrist_or_tool(l)
+        }
+        _ => false,
+    }
+}
+
+impl CollisionWorld {
+    fn name(&self, owner: Owner, held: &[Held]) -> String {
+        let arm = |a: usize| self.arms.get(a).map_or("?", |m| m.name.as_str());
+        match owner {
+            Owner::Link(a, TOOL) => format!("{} tool", arm(a)),
+            Owner::Link(a, l) => format!("{} link {l}", arm(a)),
+            Owner::Held(a, h) => format!("{} {}", arm(a), held[h].label),
+            Owner::Obstacle(o) => self.obstacles[o].label.clone(),
+        }
+    }
+
+    fn hit(&self, a: Owner, b: Owner, held: &[Held]) -> Hit {
+        Hit {
+            what: format!("{} and {}", self.name(a, held), self.name(b, held)),
+        }
+    }
+
+    /// Every body of arm `a` at `q`: links, tool and the parts it holds; `None` if `q` or the
+    /// arm's base is not finite or `q` is outside the joint limits.
+    fn bodies(&self, a: usize, q: &Joints, held: &[Held], ignore: &[&str]) -> Option<Vec<Body>> {
+        let arm = &self.arms[a];
+        if !q.iter().all(|x| x.is_finite()) || !arm.ur.limits.contains(q) {
+            return None;
+        }
+        if !finite_pose(&arm.base) {
+            return None;
+        }
+        let flange = arm.base * arm.ur.forward(q);
+        let mut out: Vec<Body> = Vec::new();
+        let mut push = |owner, iso: &Isometry3<f64>, shape: SharedShape| {
+            let pose = to_parry(iso);
+            let aabb = shape.compute_aabb(&pose);
+            out.push(Body {
+                owner,
+                pose,
+                shape,
+                aabb,
+            });
+        };
+        for (link, iso, shape) in arm.shapes(q) {
+            push(Owner::Link(a, link), &iso, shape);
+        }
+        let carried = |h: &Held| h.arm == a && !ignore.contains(&h.label.as_str());
+        for (h, part) in held.iter().enumerate().filter(|(_, h)| carried(h)) {
+            let iso = flange * part.in_flange;
+            if !finite_pose(&iso) {
+                return None;
+            }
+            push(Owner::Held(a, h), &iso, part.shape.clone());
+        }
+        Some(out)
+    }
+
+    /// Whether two bodies come closer than the margin (an unsupported shape pair counts as a
+    /// collision: the check errs on the safe side).
+    fn close(&self, a: &Body, b: &Body) -> bool {
+        let margin = if self.margin.is_finite() {
+            self.margin.max(0.0) as f32
+        } else {
+            0.0
+        };
+        if !a.aabb.loosened(margin).intersects(&b.aabb) {
+            return false;
+        }
+        if margin > 0.0 {
+            query::distance(&a.pose, &*a.shape, &b.pose, &*b.shape)
+                .map_or(true, |d| !(d.distance >= margin))
+        } else {
+            query::intersection_test(&a.pose, &*a.shape, &b.pose, &*b.shape)
+                .map_or(true, |i| i.intersecting)
+        }
+    }
+
+    /// Checks arm `arm` at configuration `q`: its links, tool and the parts in `held` it carries
+    /// against every obstacle whose label is not in `ignore`, against the other arms' links,
+    /// tools and held parts at their configurations in `others` (indexed like `arms`; this arm's
+    /// entry is ignored and may be absent if it is the last), and against its own links (see
+    /// the module documentation for the pairs skipped). The arm's base column and link 1 are
+    /// not checked against an obstacle labelled "table": they stand on it. Held parts labelled
+    /// in `ignore` are skipped too. A non-finite or out-of-limits configuration, an unknown arm
+    /// or a missing configuration is reported as a [`Hit`].
+    pub fn check(
+        &self,
+        arm: usize,
+        q: &Joints,
+        others: &[Joints],
+        held: &[Held],
+        ignore: &[&str],
+    ) -> Result<(), Hit> {
+        let Some(model) = self.arms.get(arm) else {
+            return Err(Hit {
+                what: format!("arm {arm} does not exist"),
+            });
+        };
+        let invalid = |name: &str| Hit {
+            what: format!("{name} configuration is not finite or outside its joint limits"),
+        };
+        let moving = self
+            .bodies(arm, q, held, ignore)
+            .ok_or_else(|| invalid(&model.name))?;
+
+        // Self collision.
+        for (i, a) in moving.iter().enumerate() {
+            for b in &moving[i + 1..] {
+                if self_pair(a.owner, b.owner) && self.close(a, b) {
+                    return Err(self.hit(a.owner, b.owner, held));
+                }
+            }
+        }
+
+        // Obstacles.
+        for (o, obstacle) in self.obstacles.iter().enumerate() {
+            if ignore.contains(&obstacle.label.as_str()) {
+                continue;
+            }
+            if !finite_pose(&obstacle.pose) {
+                return Err(Hit {
+                    what: format!("obstacle {} has a non-finite pose", obstacle.label),
+                });
+            }
+            let pose = to_parry(&obstacle.pose);
+            let body = Body {
+                owner: Owner::Obstacle(o),
+                aabb: obstacle.shape.compute_aabb(&pose),
+                pose,
+                shape: obstacle.shape.clone(),
+            };
+            for a in &moving {
+                let stands_on = obstacle.label == "table"
+                    && matches!(a.owner, Owner::Link(_, 0) | Owner::Link(_, 1));
+                if !stands_on && self.close(a, &body) {
+                    return Err(self.hit(a.owner, body.owner, held));
+                }
+            }
+        }
+
+        // Other arms.
+        for other in (0..self.arms.len()).filter(|&k| k != arm) {
+            let name = &self.arms[other].name;
+            let qo = others.get(other).ok_or_else(|| Hit {
+                what: format!("no configuration given for {name}"),
+            })?;
+            let bodies = self
+                .bodies(other, qo, held, ignore)
+                .ok_or_else(|| invalid(name))?;
+            for a in &moving {
+                for b in &bodies {
+                    if self.close(a, b) {
+                        return Err(self.hit(a.owner, b.owner, held));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks the straight joint-space segment from `a` to `b` at configurations no more than
+    /// `step` radians apart on any joint (both ends included), with [`check`](Self::check)'s
+    /// arguments. `step` is clamped to at least 1e-4 rad (NaN: 0.01), and at most 100 000
+    /// configurations are checked; a longer segment is reported as a [`Hit`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn segment(
+        &self,
+        arm: usize,
+        a: &Joints,
+        b: &Joints,
+        others: &[Joints],
+        held: &[Held],
+        ignore: &[&str],
+        step: f64,
+    ) -> Result<(), Hit> {
+        let step = if step.is_nan() { 0.01 } else { step.max(1e-4) };
+        let span = (0..6).map(|i| (b[i] - a[i]).abs()).fold(0.0, f64::max);
+        if !span.is_finite() || !a.iter().chain(b).all(|x| x.is_finite()) {
+            return Err(Hit {
+                what: "segment end is not finite".to_string(),
+            });
+        }
+        let n = (span / step).ceil().max(1.0);
+        if n > 100_000.0 {
+            return Err(Hit {
+                what: format!("segment of {span} rad is too long to check at {step} rad"),
+            });
+        }
+        let n = n as usize;
+        // Ends first: a blocked end fails fast.
+        self.check(arm, a, others, held, ignore)?;
+        self.check(arm, b, others, held, ignore)?;
+        for k in 1..n {
+            let f = k as f64 / n as f64;
+            let mut q = [0.0; 6];
+            for i in 0..6 {
+                q[i] = a[i] + f * (b[i] - a[i]);
+            }
+            self.check(arm, &q, others, held, ignore)?;
+        }
+        Ok(())
+    }
+}
