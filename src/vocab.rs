@@ -319,6 +319,12 @@ terms! {
     END_TIME = "endTime";
     /// ok, or the reason the skill failed.
     OUTCOME = "outcome";
+    /// Distance in metres between the pose the skill's effect predicts for the part it moved and the pose the backend measured.
+    POSITION_ERROR = "positionError";
+    /// Angle in radians between the orientation the skill's effect predicts for the part it moved and the one the backend measured.
+    ANGLE_ERROR = "angleError";
+    /// The execution backend that ran the skill: symbolic or rapier.
+    BACKEND_NAME = "backendName";
     /// The plan algorithm: 'general' (Sec. 5.1.4) or 'block-world' (Sec. 7.1.4); on an assembly the one it asks for, on a plan the one that produced it.
     PLAN_STRATEGY = "planStrategy";
 }

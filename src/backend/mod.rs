@@ -9,6 +9,7 @@
 
 pub mod motion;
 pub mod physics;
+pub mod rapier;
 pub mod scene;
 mod symbolic;
 pub mod workcell;
@@ -84,6 +85,9 @@ pub struct Observation {
     pub duration: f64,
     /// Measured poses of parts, where the backend measures them (physics).
     pub poses: BTreeMap<String, Isometry3<f64>>,
+    /// Position (m) and angle (rad) error of the moved part against the skill's predicted
+    /// pose, where the backend measures it.
+    pub pose_error: Option<(f64, f64)>,
 }
 
 /// Why a backend could not carry out a skill.
@@ -111,6 +115,23 @@ impl std::fmt::Display for Failure {
             Failure::Invalid(s) => write!(f, "invalid: {s}"),
         }
     }
+}
+
+/// Per part of `asm`, the arm (index into the cell's arms) that grasps it first in `seq`:
+/// which kitting tray it waits in.
+pub fn pickers(asm: &crate::model::Assembly, seq: &crate::interpret::SkillSequence) -> Vec<Option<usize>> {
+    let mut out = vec![None; asm.parts.len()];
+    for s in seq.skills.iter().filter(|s| s.kind == SkillKind::Grasp) {
+        if let (Some(k), Some(arm)) = (
+            s.target
+                .as_deref()
+                .and_then(|t| asm.parts.iter().position(|p| p.name == t)),
+            s.arm,
+        ) {
+            out[k].get_or_insert(arm);
+        }
+    }
+    out
 }
 
 /// Something that executes skills.

@@ -47,6 +47,7 @@ impl SymbolicBackend {
             attached: self.attached.clone(),
             duration,
             poses: BTreeMap::new(),
+            pose_error: None,
         }
     }
 }

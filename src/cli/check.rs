@@ -82,13 +82,13 @@ fn compare_contacts(input: &Path) -> Result<String> {
 }
 
 /// Imports (replacing or not), plans and checks `input`; the plan is written to the store.
-/// Returns the report and the assembly's graph.
+/// Returns the report, the assembly's graph and the loaded document (model and analysis).
 pub fn feasibility(
     kb: &KnowledgeBase,
     input: &Path,
     clearance: Option<f64>,
     replace: bool,
-) -> Result<(Report, NamedNode)> {
+) -> Result<(Report, NamedNode, import::LoadedDocument)> {
     feasibility_in_order(kb, input, clearance, replace, &[])
 }
 
@@ -99,7 +99,7 @@ fn feasibility_in_order(
     clearance: Option<f64>,
     replace: bool,
     order: &[String],
-) -> Result<(Report, NamedNode)> {
+) -> Result<(Report, NamedNode, import::LoadedDocument)> {
     if import::input_kind(input)? != import::InputKind::Document {
         return Err(Error::Usage(format!(
             "{}: the feasibility check needs the meshes, which an exported graph does not hold; \
@@ -126,7 +126,7 @@ fn feasibility_in_order(
         check::reorder(&plan.actions, order)
     };
     let report = check::check_plan(&loaded.assembly, &actions, clearance);
-    Ok((report, graph))
+    Ok((report, graph, loaded))
 }
 
 /// The report as text: the table and a verdict line.
@@ -162,7 +162,7 @@ pub fn run(kb: &KnowledgeBase, args: CheckArgs) -> Result<i32> {
         return Ok(0);
     }
     let clearance = args.clearance.map(|c| c / 1000.0);
-    let (report, _) = feasibility_in_order(kb, &args.input, clearance, true, &args.order)?;
+    let (report, _, _) = feasibility_in_order(kb, &args.input, clearance, true, &args.order)?;
     let text = match args.format {
         TableArg::Table => render(&report),
         TableArg::Json => {

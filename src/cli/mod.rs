@@ -1,6 +1,7 @@
 //! The command line: `flexasm <command>`.
 
 mod check;
+mod execute;
 mod infer;
 mod run;
 mod scene;
@@ -240,7 +241,7 @@ fn execute(cli: Cli) -> Result<i32> {
             scene,
         } => {
             if let Some(scene) = scene {
-                return scene::export_scene(input.as_deref(), scene, output.as_deref());
+                return scene::export_scene(&kb, input.as_deref(), scene, output.as_deref());
             }
             let graph = pick_assembly(&kb, input.as_deref(), assembly.as_deref())?;
             let bytes = export::export(&kb, &graph, format.into(), standalone)?;

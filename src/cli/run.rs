@@ -1,5 +1,5 @@
 //! `flexasm run`: the batch job. Each input is imported, planned, interpreted for the cell,
-//! checked, dispatched on the symbolic backend, validated and exported on its own; a failing
+//! checked, dispatched (on the symbolic backend, or in physics with `--backend rapier`), validated and exported on its own; a failing
 //! input is reported and the others still complete.
 
 use std::path::{Path, PathBuf};
@@ -10,7 +10,6 @@ use std::time::Instant;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use flexasm::backend::SymbolicBackend;
 use flexasm::error::{Error, Result};
 use flexasm::export::{self, ExportFormat};
 use flexasm::import;
@@ -39,6 +38,9 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(short, long)]
     quiet: bool,
+    /// The execution backend and its options.
+    #[command(flatten)]
+    backend: super::execute::BackendArgs,
 }
 
 /// What happened to one input.
@@ -84,14 +86,16 @@ struct Done {
     actions: usize,
     skills: usize,
     file: PathBuf,
+    /// The physics report as text, if the rapier backend ran.
+    execution: Option<String>,
 }
 
 /// import → plan → interpret (with the experts' checks) → dispatch on the symbolic backend →
 /// validate → export.
 fn process(kb: &KnowledgeBase, input: &Path, args: &RunArgs) -> Result<Done> {
     // Documents are planned by the feasibility check; graphs are planned here.
-    let (graph, actions) = if import::input_kind(input)? == import::InputKind::Document {
-        let (report, graph) = super::check::feasibility(kb, input, None, false)?;
+    let (graph, actions, loaded) = if import::input_kind(input)? == import::InputKind::Document {
+        let (report, graph, loaded) = super::check::feasibility(kb, input, None, false)?;
         if !report.feasible() {
             return Err(Error::Usage(format!(
                 "{}: the plan is not feasible:\n{}",
@@ -99,12 +103,12 @@ fn process(kb: &KnowledgeBase, input: &Path, args: &RunArgs) -> Result<Done> {
                 super::check::render(&report)
             )));
         }
-        (graph, report.actions.len())
+        (graph, report.actions.len(), Some(loaded))
     } else {
         let imported = import::import_path(kb, input, false)?;
         let graph = kb.resolve_assembly(&imported.graph)?;
         let plan = flexasm::plan::plan_assembly(kb, &graph)?;
-        (graph, plan.actions.len())
+        (graph, plan.actions.len(), None)
     };
     let (seq, violations) = super::interpret_checked(kb, &graph, args.arms)?;
     if let Some(v) = violations.first() {
@@ -113,11 +117,15 @@ fn process(kb: &KnowledgeBase, input: &Path, args: &RunArgs) -> Result<Done> {
             input.display()
         )));
     }
-    let mut backend = SymbolicBackend::new();
-    let report = flexasm::dispatch::dispatch(kb, &graph, &seq, &mut backend)?;
-    if let Some(stop) = report.stop {
-        return Err(Error::Usage(format!("{}: {stop}", input.display())));
-    }
+    let executed = super::execute::execute(
+        kb,
+        &graph,
+        &seq,
+        loaded.as_ref(),
+        &args.backend,
+        &args.out,
+        input,
+    )?;
     let summary = kb.summary(&graph)?;
     super::check_stored(kb, &summary)?;
     let bytes = export::export(kb, &graph, ExportFormat::RdfXml, args.standalone)?;
@@ -128,11 +136,19 @@ fn process(kb: &KnowledgeBase, input: &Path, args: &RunArgs) -> Result<Done> {
         actions,
         skills: seq.skills.len(),
         file,
+        execution: executed.report.as_ref().map(|r| {
+            let mut text = super::execute::render(r);
+            for f in &executed.files {
+                text.push_str(&format!("wrote {}\n", f.display()));
+            }
+            text
+        }),
     })
 }
 
 /// Runs the batch; returns 1 if any input failed.
 pub fn run(kb: &KnowledgeBase, args: RunArgs) -> Result<i32> {
+    args.backend.validate()?;
     let inputs = expand(&args.inputs)?;
     if inputs.is_empty() {
         return Err(Error::Usage("no supported input files found".into()));
@@ -228,6 +244,15 @@ pub fn run(kb: &KnowledgeBase, args: RunArgs) -> Result<i32> {
                 ]);
                 failures.push(e.to_string());
             }
+        }
+    }
+    for (_, o) in &outcomes {
+        if let Ok(Done {
+            execution: Some(text),
+            ..
+        }) = &o.result
+        {
+            println!("{text}");
         }
     }
     print!("{}", render_table(&header, &rows));

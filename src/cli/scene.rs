@@ -16,8 +16,15 @@ pub enum SceneArg {
     Urdf,
 }
 
-/// `flexasm export --scene`: the kitting scene of a document in the default cell.
-pub fn export_scene(input: Option<&Path>, scene: SceneArg, output: Option<&Path>) -> Result<i32> {
+/// `flexasm export --scene`: the kitting scene of a document in the default cell, each part in
+/// the tray of the arm that picks it first (the plan is derived and interpreted for two arms),
+/// as the rapier backend builds it.
+pub fn export_scene(
+    kb: &flexasm::KnowledgeBase,
+    input: Option<&Path>,
+    scene: SceneArg,
+    output: Option<&Path>,
+) -> Result<i32> {
     use flexasm::backend::scene::{write_scene, SceneFormat};
     let Some(input) = input.filter(|i| import::input_kind(i).ok() == Some(InputKind::Document))
     else {
@@ -30,8 +37,13 @@ pub fn export_scene(input: Option<&Path>, scene: SceneArg, output: Option<&Path>
         SceneArg::Sdf => SceneFormat::Sdf,
         SceneArg::Urdf => SceneFormat::Urdf,
     };
-    let cell = flexasm::backend::workcell::Workcell::default();
-    let text = write_scene(&loaded.assembly, &loaded.analysis, &cell, format)?;
+    let summary = kb.insert_assembly(&loaded.assembly, &loaded.analysis, true)?;
+    let graph = kb.resolve_assembly(&summary.graph)?;
+    flexasm::plan::plan_assembly(kb, &graph)?;
+    let (seq, _) = super::interpret_checked(kb, &graph, 2)?;
+    let pickers = flexasm::backend::pickers(&loaded.assembly, &seq);
+    let cell = flexasm::backend::workcell::Workcell::for_assembly(&loaded.assembly);
+    let text = write_scene(&loaded.assembly, &loaded.analysis, &cell, &pickers, format)?;
     match output {
         Some(p) => std::fs::write(p, text).map_err(|e| Error::io(p, e))?,
         None => std::io::stdout()

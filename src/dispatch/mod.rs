@@ -10,13 +10,13 @@
 
 mod world;
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::{BTreeMap, BTreeSet, VecDeque};
 
 use oxigraph::model::NamedNode;
 
-use crate::backend::{Command, ExecutionBackend, Observation};
+use crate::backend::{Command, ExecutionBackend, Failure, Observation};
 use crate::error::{Error, Result};
-use crate::interpret::{SkillKind, SkillSequence};
+use crate::interpret::{Skill, SkillKind, SkillSequence};
 use crate::store::KnowledgeBase;
 pub use world::World;
 
@@ -35,6 +35,9 @@ pub struct Record {
     pub end: f64,
     /// `ok`, `skipped: …` or the failure.
     pub outcome: String,
+    /// Position (m) and angle (rad) error of the moved part against the predicted effect,
+    /// where the backend measured it.
+    pub pose_error: Option<(f64, f64)>,
 }
 
 /// Why dispatching stopped.
@@ -89,7 +92,32 @@ pub fn describe(c: &Command) -> String {
     s
 }
 
-/// Runs `seq` on `backend`, logging every skill into the store.
+/// Slips recovered from per run before dispatching stops.
+pub const MAX_RETRIES: usize = 3;
+
+/// The skills that recover from a slip in `failed`, in order: for a skill that moves a held
+/// part, a Release in the world model (applied, not executed: the part already fell) and a
+/// Grasp of the part from where it lies; then `failed` itself. A failed Grasp is just tried
+/// again.
+fn recovery(failed: &Skill) -> Vec<Skill> {
+    let Some(part) = failed.moved() else {
+        return vec![failed.clone()];
+    };
+    if failed.kind == SkillKind::Grasp {
+        return vec![failed.clone()];
+    }
+    let with = |kind: SkillKind| Skill {
+        kind,
+        target: Some(part.to_string()),
+        other: None,
+        ..failed.clone()
+    };
+    vec![with(SkillKind::Release), with(SkillKind::Grasp), failed.clone()]
+}
+
+/// Runs `seq` on `backend`, logging every skill into the store. A backend slip (a part lost
+/// from the gripper) is recovered from up to [`MAX_RETRIES`] times by re-planning the rest
+/// from the observed state ([`recovery`]); any other failure stops the run.
 pub fn dispatch(
     kb: &KnowledgeBase,
     graph: &NamedNode,
@@ -106,7 +134,10 @@ pub fn dispatch(
     let mut records = Vec::new();
     let mut clock = 0.0;
     let mut stop = None;
-    for skill in &seq.skills {
+    let mut queue: VecDeque<Skill> = seq.skills.iter().cloned().collect();
+    let mut retries = 0;
+    while let Some(skill) = queue.pop_front() {
+        let skill = &skill;
         let command = Command {
             index: skill.index,
             kind: skill.kind,
@@ -127,6 +158,7 @@ pub fn dispatch(
             start: clock,
             end,
             outcome,
+            pose_error: None,
         };
         if skill.kind == SkillKind::MultiContact {
             records.push(record(
@@ -143,6 +175,21 @@ pub fn dispatch(
             Ok(o) => o,
             Err(f) => {
                 records.push(record(clock, f.to_string()));
+                if let (Failure::Slip(_), true) = (&f, retries < MAX_RETRIES) {
+                    retries += 1;
+                    // Re-plan from the observed state: the part is wherever it fell, the arm is
+                    // empty; grasp it again, then do what failed.
+                    let (lets_go, redo): (Vec<Skill>, Vec<Skill>) = recovery(skill)
+                        .into_iter()
+                        .partition(|s| s.kind == SkillKind::Release);
+                    for s in &lets_go {
+                        world.apply_effect(kb, s)?;
+                    }
+                    for s in redo.into_iter().rev() {
+                        queue.push_front(s);
+                    }
+                    continue;
+                }
                 stop = Some(stopped(format!(
                     "the {} backend failed: {f}",
                     backend.name()
@@ -151,7 +198,10 @@ pub fn dispatch(
             }
         };
         world.apply_effect(kb, skill)?;
-        let done = record(clock + observed.duration, "ok".into());
+        let done = Record {
+            pose_error: observed.pose_error,
+            ..record(clock + observed.duration, "ok".into())
+        };
         clock = done.end;
         records.push(done);
         let about: Vec<&str> = [skill.moved(), skill.onto()]
@@ -166,7 +216,7 @@ pub fn dispatch(
             break;
         }
     }
-    world.log(kb, graph, seq, &records)?;
+    world.log(kb, graph, seq, &records, backend.name())?;
     Ok(Report {
         backend: backend.name().to_string(),
         records,

@@ -400,6 +400,7 @@ impl World {
         assembly: &NamedNode,
         seq: &SkillSequence,
         records: &[Record],
+        backend: &str,
     ) -> Result<()> {
         let g = GraphName::NamedNode(assembly.clone());
         let quad = |s: &NamedNode, p: NamedNodeRef<'_>, o: Term| {
@@ -422,8 +423,9 @@ impl World {
                 tx.remove(q);
             }
         }
-        for r in records {
-            let n = iri::child_of(assembly, &format!("execution/{}", r.index));
+        // Numbered by position: a retried skill has several records.
+        for (position, r) in records.iter().enumerate() {
+            let n = iri::child_of(assembly, &format!("execution/{}", position + 1));
             tx.insert(&quad(
                 &n,
                 rdf::TYPE,
@@ -457,6 +459,15 @@ impl World {
                 fa::OUTCOME,
                 Literal::new_simple_literal(&r.outcome).into(),
             ));
+            tx.insert(&quad(
+                &n,
+                fa::BACKEND_NAME,
+                Literal::new_simple_literal(backend).into(),
+            ));
+            if let Some((position, angle)) = r.pose_error {
+                tx.insert(&quad(&n, fa::POSITION_ERROR, Literal::from(position).into()));
+                tx.insert(&quad(&n, fa::ANGLE_ERROR, Literal::from(angle).into()));
+            }
         }
         tx.commit()?;
         Ok(())

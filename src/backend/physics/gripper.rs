@@ -15,8 +15,9 @@ use super::{from_pose, to_pose, CellWorld};
 /// The gripper's dimensions (metres) and force.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GripperSpec {
-    /// Tool centre point: distance from the flange along its Z axis to the middle of the pads'
-    /// tips, where the grasp pose is.
+    /// Tool centre point: distance from the flange along its Z axis to the pads' tips, where
+    /// the grasp pose is (a part is held between the pads above its grasp point, so a grasp
+    /// point near the table keeps the pads off it).
     pub tcp: f64,
     /// Largest opening between the pads (the RG6's 150 mm stroke).
     pub stroke: f64,
@@ -67,7 +68,7 @@ impl GripperSpec {
     /// The pad centre of finger `side` (+1 or −1) at opening `opening`, in the flange frame.
     fn pad_pose(&self, side: f64, opening: f64) -> Isometry3<f64> {
         let x = side * (opening / 2.0 + self.pad[0] / 2.0);
-        Isometry3::translation(x, 0.0, self.tcp - self.pad[2] / 2.0 + 0.002)
+        Isometry3::translation(x, 0.0, self.tcp - self.pad[2] / 2.0)
     }
 }
 

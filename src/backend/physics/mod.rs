@@ -27,6 +27,11 @@ use crate::model::{Assembly, Shape};
 /// Simulation step, seconds.
 pub const DT: f64 = 1.0 / 240.0;
 
+/// Linear damping of parts, 1/s.
+const PART_LINEAR_DAMPING: f32 = 0.5;
+/// Angular damping of parts, 1/s.
+const PART_ANGULAR_DAMPING: f32 = 3.0;
+
 /// The cell as rapier bodies.
 pub struct CellWorld {
     world: PhysicsWorld,
@@ -107,14 +112,19 @@ fn shape(s: &Shape) -> Option<(SharedShape, Isometry3<f64>)> {
             radius,
             height,
             pose,
-        } => Some((
-            SharedShape::cylinder((height / 2.0) as f32, *radius as f32),
-            // rapier's cylinders run along Y, ours along Z.
-            pose * UnitQuaternion::from_axis_angle(
-                &nalgebra::Vector3::x_axis(),
-                std::f64::consts::FRAC_PI_2,
-            ),
-        )),
+        } => {
+            // A 24-sided prism: parry's exact cylinder lets thin ones (a 1 mm pin) sink
+            // through the table, polyhedra rest.
+            let n = 24;
+            let points: Vec<Vector> = (0..2 * n)
+                .map(|i| {
+                    let a = (i % n) as f64 * std::f64::consts::TAU / n as f64;
+                    let z = if i < n { -height / 2.0 } else { height / 2.0 };
+                    Vector::new((radius * a.cos()) as f32, (radius * a.sin()) as f32, z as f32)
+                })
+                .collect();
+            SharedShape::convex_hull(&points).map(|s| (s, *pose))
+        }
         Shape::Mesh { mesh, .. } => {
             let v: Vec<Vector> = mesh.vertices.iter().map(vector).collect();
             Some((
@@ -215,7 +225,14 @@ impl CellWorld {
             } else {
                 RigidBodyBuilder::dynamic()
             };
-            let mut builder = builder.pose(to_pose(&poses[k])).can_sleep(false);
+            // Damping stands in for rolling resistance and air, which rapier does not model: a
+            // round part lying on the table would otherwise roll away on solver jitter.
+            let mut builder = builder
+                .pose(to_pose(&poses[k]))
+                .can_sleep(false)
+                .linear_damping(PART_LINEAR_DAMPING)
+                .angular_damping(PART_ANGULAR_DAMPING)
+                .ccd_enabled(true);
             if let (Some(m), Some(i)) = (g.mass, g.inertia) {
                 let tensor = Matrix3::new(i[0], i[3], i[4], i[3], i[1], i[5], i[4], i[5], i[2]);
                 let c = |r: usize, col: usize| tensor[(r, col)] as f32;

@@ -86,6 +86,14 @@ impl RapierBackend<'_> {
     pub(super) fn follow(&mut self, arm: usize, path: &[Joints], scale: f64) -> Result<(), Failure> {
         let trajectory = Trajectory::with_scale(path, &Limits::UR5, scale);
         let duration = trajectory.duration();
+        if std::env::var_os("FLEXASM_TRACE").is_some() {
+            eprintln!(
+                "t={:.2} {} arm: {} waypoints, {duration:.2} s at {scale}",
+                self.sim_time(),
+                self.arms[arm].name,
+                path.len()
+            );
+        }
         let mut t = 0.0;
         while t < duration {
             t = (t + DT).min(duration);
@@ -119,9 +127,12 @@ impl RapierBackend<'_> {
     fn plan_path(&mut self, arm: usize, start: &Joints, goal: &Joints) -> Result<Vec<Joints>, Failure> {
         let scene = self.collision_scene(arm);
         let others: Vec<Joints> = self.arms.iter().map(|a| a.q).collect();
-        let options = motion::RrtOptions {
-            seed: self.options.seed ^ (self.outcomes.len() as u64) << 8,
-            ..motion::RrtOptions::default()
+        let options = motion::PlanOptions {
+            rrt: motion::RrtOptions {
+                seed: self.options.seed ^ ((self.outcomes.len() as u64) << 8),
+                ..motion::RrtOptions::default()
+            },
+            ..motion::PlanOptions::default()
         };
         motion::plan(&scene.world, arm, start, goal, &others, &scene.held, &scene.ignore(), &options)
             .map_err(|e| match e {

@@ -27,7 +27,7 @@ use super::{Command, ExecutionBackend, Failure, Observation, Scene};
 use crate::analyze::Analysis;
 use crate::kinematics::{HalfRanges, Joints, Selection, Ur};
 use crate::model::Assembly;
-pub use report::{PartOutcome, Replay, SkillOutcome};
+pub use report::{ExecutionReport, Faults, PartOutcome, Replay, SkillOutcome};
 
 /// How the backend runs, and which faults it injects.
 #[derive(Debug, Clone, PartialEq)]
@@ -104,6 +104,8 @@ pub struct RapierBackend<'a> {
     replay: Replay,
     /// Which arm picks each part first (kitting trays), set before `reset`.
     pickers: Vec<Option<usize>>,
+    /// The part the last Release let go of, and its pose at that moment.
+    released_at: Option<(usize, Isometry3<f64>)>,
 }
 
 impl<'a> RapierBackend<'a> {
@@ -141,6 +143,7 @@ impl<'a> RapierBackend<'a> {
             findings: Vec::new(),
             replay: Replay::default(),
             pickers,
+            released_at: None,
         }
     }
 
@@ -187,6 +190,44 @@ impl<'a> RapierBackend<'a> {
                 }
             })
             .collect()
+    }
+
+    /// The run's report after `dispatch` returned `run`, which took `wall` seconds.
+    pub fn report(&self, run: &crate::dispatch::Report, wall: f64) -> ExecutionReport {
+        let parts = self.part_outcomes();
+        let sim = self.sim_time();
+        ExecutionReport {
+            format: "flexasm-execution/1",
+            assembly: self.asm.name.clone(),
+            backend: self.name().to_string(),
+            seed: self.options.seed,
+            faults: Faults {
+                part_noise_mm: self.options.part_noise * 1e3,
+                grasp_noise_mm: self.options.grasp_noise * 1e3,
+                forced_slip: self.options.forced_slip,
+            },
+            complete: run.stop.is_none(),
+            stop: run.stop.as_ref().map(|s| s.to_string()),
+            assembled: parts.iter().all(|p| p.within_tolerance),
+            sim_seconds: sim,
+            wall_seconds: wall,
+            real_time_factor: if wall > 0.0 { sim / wall } else { 0.0 },
+            retries: run
+                .records
+                .iter()
+                .filter(|r| r.outcome.starts_with("slip"))
+                .count(),
+            skipped: run
+                .records
+                .iter()
+                .filter(|r| r.outcome.starts_with("skipped"))
+                .map(|r| format!("skill {} ({}): {}", r.index, r.kind.name(), r.outcome))
+                .collect(),
+            skills: self.outcomes.clone(),
+            parts_within_tolerance: parts.iter().filter(|p| p.within_tolerance).count(),
+            parts,
+            findings: self.findings.clone(),
+        }
     }
 
     fn part(&self, name: Option<&str>) -> Result<usize, Failure> {
@@ -266,6 +307,7 @@ impl<'a> RapierBackend<'a> {
             attached,
             duration,
             poses,
+            pose_error: None,
         }
     }
 
@@ -273,7 +315,7 @@ impl<'a> RapierBackend<'a> {
     /// point, elbow up.
     fn home(ur: &Ur, base: &Isometry3<f64>, toward: &Vector3<f64>, sel: &Selection) -> Joints {
         let down = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
-        let at = base.translation.vector + 0.45 * toward + Vector3::new(0.0, 0.0, 0.45);
+        let at = base.translation.vector + 0.25 * toward + Vector3::new(0.0, -0.2, 0.4);
         let flange = base.inverse() * Isometry3::from_parts(Translation3::from(at), down);
         let guess = [0.0, -1.6, 1.6, -1.57, -1.57, 0.0];
         ur.nearest(&flange, &guess, sel).unwrap_or(guess)
@@ -419,8 +461,15 @@ impl ExecutionBackend for RapierBackend<'_> {
         let result = self.run_skill(c);
         let end = self.sim_time();
         let outcome = self.outcome(c, start, end, &result);
+        let pose_error = outcome
+            .position_error_mm
+            .zip(outcome.angle_error_deg)
+            .map(|(p, a)| (p * 1e-3, a.to_radians()));
         self.outcomes.push(outcome);
         result?;
-        Ok(self.observe(end - start))
+        Ok(Observation {
+            pose_error,
+            ..self.observe(end - start)
+        })
     }
 }

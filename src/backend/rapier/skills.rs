@@ -1,0 +1,541 @@
+//! The skills as physics: Grasp, Insert, Screw, Unscrew, Shift and Release as arm motions,
+//! finger closing and joints made or removed, each checked against what the cell then shows.
+
+use nalgebra::{Isometry3, Point3, Translation3, Unit, Vector3};
+use rand::Rng;
+use rapier3d::prelude::SharedShape;
+
+use super::report::SkillOutcome;
+use super::RapierBackend;
+use crate::backend::motion::{ArmModel, CollisionWorld, Held, Obstacle};
+use crate::backend::{Command, Failure};
+use crate::interpret::SkillKind;
+use crate::kinematics::poses::{self, PartFrames};
+use crate::kinematics::{pose_error, Ur};
+
+/// Margin of the pre-contact poses around the bounding boxes, metres.
+const MARGIN: f64 = 0.03;
+/// Speed (fraction of the limits) of moves in contact or close to it.
+const SLOW: f64 = 0.15;
+/// A held part moving more than this in the hand counts as a slip, metres.
+const SLIP: f64 = 2e-3;
+/// Height of the standby pose above the build point, metres.
+const STANDBY_HEIGHT: f64 = 0.25;
+/// Screw turns are cut into this many steps per turn.
+const TURN_STEPS: usize = 24;
+
+/// What a collision query needs for one arm's move.
+pub(super) struct CollisionScene {
+    pub world: CollisionWorld,
+    pub held: Vec<Held>,
+}
+
+impl CollisionScene {
+    /// Labels ignored in this scene's checks (none: every part counts).
+    pub fn ignore(&self) -> Vec<&str> {
+        Vec::new()
+    }
+}
+
+/// A part's bounding box as a cuboid posed in the part frame.
+fn box_shape(part: &crate::model::Part) -> Option<(Isometry3<f64>, SharedShape)> {
+    let b = part.bounding_box?;
+    let half = (b.max - b.min) / 2.0;
+    let centre = nalgebra::center(&b.min, &b.max);
+    Some((
+        Isometry3::translation(centre.x, centre.y, centre.z),
+        SharedShape::cuboid(half.x as f32, half.y as f32, half.z as f32),
+    ))
+}
+
+impl RapierBackend<'_> {
+    /// The kinematic collision scene for a move of `arm`: the table, both arms with their
+    /// grippers, every part not carried as its bounding box where it is, and the carried parts.
+    pub(super) fn collision_scene(&self, _arm: usize) -> CollisionScene {
+        let spec = self.options.gripper;
+        let palm_len = (spec.tcp - spec.pad[2]).max(0.02);
+        let tool = vec![
+            (
+                Isometry3::translation(0.0, 0.0, palm_len / 2.0),
+                SharedShape::cuboid(0.045, 0.03, (palm_len / 2.0) as f32),
+            ),
+            (
+                Isometry3::translation(0.0, 0.0, spec.tcp - spec.pad[2] / 2.0),
+                SharedShape::cuboid(
+                    (spec.stroke / 2.0 + spec.pad[0]) as f32,
+                    (spec.pad[1] / 2.0) as f32,
+                    (spec.pad[2] / 2.0) as f32,
+                ),
+            ),
+        ];
+        let arms = self
+            .arms
+            .iter()
+            .map(|a| ArmModel {
+                tool: tool.clone(),
+                ..ArmModel::new(&a.name, Ur::UR5, a.base)
+            })
+            .collect();
+        let mut obstacles = vec![Obstacle {
+            label: "table".into(),
+            pose: Isometry3::translation(0.0, 0.0, -self.cell.table_thickness / 2.0),
+            shape: SharedShape::cuboid(
+                (self.cell.table[0] / 2.0) as f32,
+                (self.cell.table[1] / 2.0) as f32,
+                (self.cell.table_thickness / 2.0) as f32,
+            ),
+        }];
+        let mut held = Vec::new();
+        let Some(w) = &self.world else {
+            return CollisionScene {
+                world: CollisionWorld {
+                    arms,
+                    obstacles,
+                    margin: 0.005,
+                },
+                held,
+            };
+        };
+        let carriers: Vec<Option<usize>> = (0..self.asm.parts.len())
+            .map(|k| self.carrier(k))
+            .collect();
+        for (k, p) in self.asm.parts.iter().enumerate() {
+            let (Some((local, shape)), Some(pose)) = (box_shape(p), w.pose(k)) else {
+                continue;
+            };
+            match carriers[k] {
+                Some(arm) => held.push(Held {
+                    arm,
+                    shape,
+                    in_flange: self.flange_commanded(arm).inverse() * pose * local,
+                    label: p.name.clone(),
+                }),
+                None => obstacles.push(Obstacle {
+                    label: p.name.clone(),
+                    pose: pose * local,
+                    shape,
+                }),
+            }
+        }
+        CollisionScene {
+            world: CollisionWorld {
+                arms,
+                obstacles,
+                margin: 0.005,
+            },
+            held,
+        }
+    }
+
+    /// The arm carrying part `k`: holding it, or holding a part it is linked to.
+    fn carrier(&self, k: usize) -> Option<usize> {
+        let w = self.world.as_ref()?;
+        let mut part = k;
+        for _ in 0..self.asm.parts.len() {
+            if let Some(arm) = (0..self.arms.len()).find(|&a| w.held(a) == Some(part)) {
+                return Some(arm);
+            }
+            if self.asm.parts[part].grounded {
+                return None;
+            }
+            part = match self.links.get(&part) {
+                Some((parent, _)) => *parent,
+                None => return None,
+            };
+        }
+        None
+    }
+
+    /// Runs one command.
+    pub(super) fn run_skill(&mut self, c: &Command) -> Result<(), Failure> {
+        let arm = self.arm(&c.arm)?;
+        match c.kind {
+            SkillKind::Grasp => self.grasp(arm, self.part(c.part.as_deref())?),
+            SkillKind::Release => self.release(arm),
+            SkillKind::Insert | SkillKind::Screw | SkillKind::Shift | SkillKind::Unscrew => {
+                let part = self.part(c.part.as_deref())?;
+                let onto = self.part(c.onto.as_deref())?;
+                if self.world()?.held(arm) != Some(part) {
+                    return Err(Failure::Invalid(format!(
+                        "{} does not hold {}",
+                        c.arm, self.asm.parts[part].name
+                    )));
+                }
+                match c.kind {
+                    SkillKind::Unscrew => self.unscrew(arm, part, onto),
+                    kind => self.insert(arm, part, onto, kind),
+                }
+            }
+            SkillKind::MultiContact => Err(Failure::Invalid(
+                "no skill performs multi-contact actions yet".into(),
+            )),
+        }
+    }
+
+    /// The measured outcome of command `c`.
+    pub(super) fn outcome(
+        &self,
+        c: &Command,
+        start: f64,
+        end: f64,
+        result: &Result<(), Failure>,
+    ) -> SkillOutcome {
+        let arm = self.arm(&c.arm).ok();
+        let part = self.part(c.part.as_deref()).ok();
+        let predicted = part.and_then(|k| self.predicted_pose(c, k));
+        let seen = part.and_then(|k| self.world.as_ref()?.pose(k));
+        let error = predicted.zip(seen).map(|(p, s)| pose_error(&p, &s));
+        let tracking = arm.map_or(0.0, |a| {
+            pose_error(&self.flange_measured(a), &self.flange_commanded(a)).0 * 1e3
+        });
+        SkillOutcome {
+            index: c.index,
+            kind: c.kind.name().to_string(),
+            arm: c.arm.clone(),
+            part: c.part.clone(),
+            onto: c.onto.clone(),
+            start,
+            end,
+            outcome: match result {
+                Ok(()) => "ok".into(),
+                Err(f) => f.to_string(),
+            },
+            position_error_mm: error.map(|e| e.0 * 1e3),
+            angle_error_deg: error.map(|e| e.1.to_degrees()),
+            pad_contacts: match (c.kind, arm, part, &self.world) {
+                (SkillKind::Grasp, Some(a), Some(k), Some(w)) => Some(w.pad_contacts(a, k)),
+                _ => None,
+            },
+            tracking_error_mm: tracking,
+        }
+    }
+
+    /// Where the skill's effect puts part `k`: at its assembled pose on `onto` after Insert,
+    /// Screw and Shift; where the hand holds it after Grasp (in hand, so as observed at the
+    /// grasp: no prediction); unchanged after Release.
+    fn predicted_pose(&self, c: &Command, k: usize) -> Option<Isometry3<f64>> {
+        match c.kind {
+            SkillKind::Insert | SkillKind::Screw | SkillKind::Shift => {
+                let onto = self.part(c.onto.as_deref()).ok()?;
+                Some(self.target(k, onto)?)
+            }
+            SkillKind::Release => self.released_at.map(|(_, p)| p),
+            _ => None,
+        }
+    }
+
+    /// The world pose of `child` assembled on `parent` where `parent` is now.
+    fn target(&self, child: usize, parent: usize) -> Option<Isometry3<f64>> {
+        let pp = self.world.as_ref()?.pose(parent)?;
+        Some(pp * self.relative(child, parent))
+    }
+
+    /// The CAD pose of `child` in `parent`'s frame.
+    fn relative(&self, child: usize, parent: usize) -> Isometry3<f64> {
+        self.asm.parts[parent].pose.inverse() * self.asm.parts[child].pose
+    }
+
+    /// The relation placing `child` on `parent` (the last one, if several snapshots repeat it).
+    fn relation(&self, child: usize, parent: usize) -> Option<usize> {
+        self.asm
+            .relations
+            .iter()
+            .rposition(|r| r.parent == parent && r.child == child)
+    }
+
+    /// The insertion direction of `child` into `parent`, in the world (down if no relation
+    /// names one).
+    fn insertion_axis(&self, child: usize, parent: usize) -> Unit<Vector3<f64>> {
+        let pose = self
+            .world
+            .as_ref()
+            .and_then(|w| w.pose(parent))
+            .unwrap_or_else(Isometry3::identity);
+        match self.relation(child, parent) {
+            Some(r) => Unit::new_normalize(pose.rotation * self.analysis.relations[r].insertion_axis.into_inner()),
+            None => -Vector3::z_axis(),
+        }
+    }
+
+    /// The grasp of part `k` at pose `pose` whose approach comes most from above: the
+    /// preferred grasp if it approaches within 60° of straight down, else the best alternative.
+    fn grasp_frames(&self, k: usize, pose: &Isometry3<f64>) -> PartFrames {
+        let p = &self.asm.parts[k];
+        let g = &self.analysis.parts[k];
+        let frames = PartFrames::new(p, g);
+        let downness = |grasp: &Isometry3<f64>| {
+            // The gripper comes from the grasp's +Z: its approach direction is −Z.
+            let approach = pose.rotation * grasp.rotation * -Vector3::z();
+            approach.dot(&-Vector3::z())
+        };
+        if downness(&g.grasp_about_com) >= 0.5 {
+            return frames;
+        }
+        g.alternative_grasps_about_com
+            .iter()
+            .copied()
+            .max_by(|a, b| downness(a).total_cmp(&downness(b)))
+            .filter(|a| downness(a) > downness(&g.grasp_about_com))
+            .map_or(frames, |a| frames.with_grasp(a))
+    }
+
+    /// Grasp: open, go to the pre-contact pose, approach, close until both pads touch, hold;
+    /// a part lying in its tray is lifted and carried to the arm's standby pose.
+    fn grasp(&mut self, arm: usize, k: usize) -> Result<(), Failure> {
+        let name = self.asm.parts[k].name.clone();
+        let pose = self
+            .world()?
+            .pose(k)
+            .ok_or_else(|| Failure::Invalid(format!("{name} has no geometry to grasp")))?;
+        let mut frames = self.grasp_frames(k, &pose);
+        let noise = self.options.grasp_noise;
+        if noise > 0.0 {
+            let (dx, dy) = (
+                self.rng.random_range(-noise..=noise),
+                self.rng.random_range(-noise..=noise),
+            );
+            frames = frames.with_grasp(frames.grasp_about_com * Translation3::new(dx, dy, 0.0));
+        }
+        let approach = poses::grasp_approach(&pose, &frames, MARGIN)
+            .map_err(|e| Failure::Unreachable(format!("{name}: {e}")))?;
+        let tcp = self.options.gripper.tcp;
+        let stroke = self.options.gripper.stroke;
+        self.world()?.set_opening(arm, stroke);
+        self.move_to(arm, &poses::flange_target(&approach.distant, tcp))?;
+        self.move_straight(arm, &poses::flange_target(&approach.exact, tcp), SLOW)?;
+        self.world()?.set_opening(arm, 0.0);
+        let mut touching = [false; 2];
+        for _ in 0..20 {
+            self.settle(0.05)?;
+            touching = self.world()?.pad_contacts(arm, k);
+            if touching == [true, true] {
+                break;
+            }
+        }
+        if touching != [true, true] {
+            self.world()?.set_opening(arm, stroke);
+            self.settle(0.3)?;
+            self.move_straight(arm, &poses::flange_target(&approach.distant, tcp), SLOW)?;
+            return Err(Failure::Slip(format!(
+                "the pads closed without touching {name} on both sides (pads touching: {touching:?})"
+            )));
+        }
+        self.settle(0.1)?;
+        self.world()?.hold(arm, k);
+        self.grasps += 1;
+        let placed = self.at_final(k) || self.links.contains_key(&k);
+        if placed {
+            // Holding a part in place (to screw against it, to shift it): do not lift.
+            return Ok(());
+        }
+        let in_hand = self.flange_measured(arm).inverse() * pose;
+        let lift = Translation3::new(0.0, 0.0, 0.01) * self.flange_commanded(arm);
+        self.move_straight(arm, &lift, SLOW)?;
+        if self.options.forced_slip == Some(self.grasps) {
+            // Fault injection: the part slips out of the fingers while lifting.
+            self.world()?.let_go(arm);
+            self.world()?.set_opening(arm, stroke);
+        }
+        self.move_straight(arm, &(Translation3::new(0.0, 0.0, 0.04) * lift), SLOW)?;
+        self.check_in_hand(arm, k, &in_hand)?;
+        self.standby(arm, k)?;
+        self.check_in_hand(arm, k, &in_hand)
+    }
+
+    /// Fails with a slip if arm `arm` no longer holds `k` where it held it.
+    fn check_in_hand(&mut self, arm: usize, k: usize, in_hand: &Isometry3<f64>) -> Result<(), Failure> {
+        let name = self.asm.parts[k].name.clone();
+        let held = self.world()?.held(arm) == Some(k);
+        let seen = self.world()?.pose(k).unwrap_or_else(Isometry3::identity);
+        let moved = pose_error(&(self.flange_measured(arm).inverse() * seen), in_hand).0;
+        if !held || moved > SLIP {
+            if held {
+                self.world()?.let_go(arm);
+            }
+            let stroke = self.options.gripper.stroke;
+            self.world()?.set_opening(arm, stroke);
+            self.settle(0.5)?;
+            return Err(Failure::Slip(format!(
+                "{name} is no longer in the {} gripper (moved {:.1} mm in the hand)",
+                self.arms[arm].name,
+                moved * 1e3
+            )));
+        }
+        Ok(())
+    }
+
+    /// Carries a held part to the arm's standby pose: in its assembled orientation, above the
+    /// build point on the arm's side (where the other arm can put parts on it). Stays where it
+    /// is if the standby pose is out of reach.
+    fn standby(&mut self, arm: usize, k: usize) -> Result<(), Failure> {
+        let Some(seen) = self.world()?.pose(k) else {
+            return Ok(());
+        };
+        let build = self.cell.assembly_location.translation.vector;
+        let base = self.arms[arm].base.translation.vector;
+        let side = Vector3::new(base.x - build.x, 0.0, 0.0).normalize() * 0.12;
+        let rotation = self.cell.assembly_location.rotation * self.asm.parts[k].pose.rotation;
+        let com = self.asm.parts[k].center_of_mass.coords;
+        let at = build + side + Vector3::new(0.0, 0.0, STANDBY_HEIGHT) - rotation * com;
+        let target = Isometry3::from_parts(Translation3::from(at), rotation);
+        let in_hand = self.flange_measured(arm).inverse() * seen;
+        let flange = target * in_hand.inverse();
+        match self.move_to(arm, &flange) {
+            Err(Failure::Unreachable(_)) => Ok(()),
+            other => other,
+        }
+    }
+
+    /// Insert, Screw and Shift: bring held `k` to the pre-contact pose on `onto`, along the
+    /// insertion axis into place (turning the last pitch for a screw), measure and correct, and
+    /// secure or seat it as its relation says.
+    fn insert(&mut self, arm: usize, k: usize, onto: usize, kind: SkillKind) -> Result<(), Failure> {
+        let target = self
+            .target(k, onto)
+            .ok_or_else(|| Failure::Invalid("a part without geometry".into()))?;
+        let axis = self.insertion_axis(k, onto);
+        // A part moved now (loosened, delivered partly screwed, seated) leaves its old joint.
+        if let Some((_, joint)) = self.links.remove(&k) {
+            self.world()?.detach(joint);
+        }
+        let seen = self.world()?.pose(k).unwrap_or(target);
+        let in_hand = self.flange_measured(arm).inverse() * seen;
+        let flange_for = |part: &Isometry3<f64>| part * in_hand.inverse();
+        if kind != SkillKind::Shift {
+            let distance = self.approach_distance(k, onto);
+            let distant = Translation3::from(-axis.into_inner() * distance) * target;
+            self.move_to(arm, &flange_for(&distant))?;
+        }
+        let pitch = self.options.pitch;
+        if kind == SkillKind::Screw {
+            let start = Translation3::from(-axis.into_inner() * pitch) * target;
+            self.move_straight(arm, &flange_for(&start), SLOW)?;
+            self.place_precisely(arm, k, &start)?;
+            let point = Point3::from(target.translation.vector);
+            let begin = self.flange_commanded(arm);
+            let mut path = vec![self.arms[arm].q];
+            for step in 1..=TURN_STEPS {
+                let s = step as f64 / TURN_STEPS as f64;
+                let pose = Self::screwed(&begin, &point, &axis, s * std::f64::consts::TAU, s * pitch);
+                let last = *path.last().expect("starts with the command");
+                path.push(self.ik(arm, &pose, &last)?);
+            }
+            self.follow(arm, &path, SLOW)?;
+        } else {
+            self.move_straight(arm, &flange_for(&target), SLOW)?;
+        }
+        self.place_precisely(arm, k, &target)?;
+        self.inserted.insert((k, onto));
+        self.loosened.remove(&k);
+        self.secure(k, onto, kind == SkillKind::Screw)?;
+        if kind == SkillKind::Screw {
+            // Tight: the screw skill lets go and backs off along the gripper's approach.
+            let stroke = self.options.gripper.stroke;
+            self.world()?.set_opening(arm, stroke);
+            self.settle(0.3)?;
+            self.world()?.let_go(arm);
+            self.back_off(arm)?;
+        }
+        Ok(())
+    }
+
+    /// Links `k` to `onto` where the relation holds it: a screw tightened, a pre-satisfied
+    /// relation or a press fit get a fixed joint at the exact assembled pose; a part whose
+    /// contacts with its parent are filtered is seated (free only to leave along its axis);
+    /// anything else stays a free body resting on its contacts.
+    fn secure(&mut self, k: usize, onto: usize, screwed: bool) -> Result<(), Failure> {
+        let relative = self.relative(k, onto);
+        let r = self.relation(k, onto).map(|r| &self.asm.relations[r]);
+        let fixed = screwed
+            || r.is_some_and(|r| r.presatisfied)
+            || self.world()?.is_press_fit(onto, k);
+        let out = Unit::new_normalize(
+            -self
+                .relation(k, onto)
+                .map_or(-Vector3::z(), |r| self.analysis.relations[r].insertion_axis.into_inner()),
+        );
+        let world = self.world()?;
+        let joint = if fixed {
+            world.attach_at(onto, k, &relative)
+        } else if world.is_filtered(onto, k) {
+            world.seat(onto, k, &relative, &out)
+        } else {
+            None
+        };
+        if let Some(j) = joint {
+            self.links.insert(k, (onto, j));
+        }
+        Ok(())
+    }
+
+    /// The distance of the pre-contact pose from the assembled pose along the insertion axis.
+    fn approach_distance(&self, k: usize, onto: usize) -> f64 {
+        let (Some(r), Some(w)) = (self.relation(k, onto), &self.world) else {
+            return 0.08;
+        };
+        let Some(parent_pose) = w.pose(onto) else {
+            return 0.08;
+        };
+        let parent = PartFrames::new(&self.asm.parts[onto], &self.analysis.parts[onto]);
+        let child = PartFrames::new(&self.asm.parts[k], &self.analysis.parts[k]);
+        poses::insert_approach(&parent_pose, &parent, &self.analysis.relations[r], &child, MARGIN)
+            .map_or(0.08, |a| a.distance.min(0.25))
+    }
+
+    /// Unscrew: release the screw's joint and turn it back one turn, rising one pitch; it stays
+    /// in the hand and is seated loosely on its parent.
+    fn unscrew(&mut self, arm: usize, k: usize, onto: usize) -> Result<(), Failure> {
+        if let Some((_, joint)) = self.links.remove(&k) {
+            self.world()?.detach(joint);
+        }
+        let axis = self.insertion_axis(k, onto);
+        let point = Point3::from(self.world()?.pose(k).unwrap_or_else(Isometry3::identity).translation.vector);
+        let begin = self.flange_commanded(arm);
+        let pitch = self.options.pitch;
+        let mut path = vec![self.arms[arm].q];
+        for step in 1..=TURN_STEPS {
+            let s = step as f64 / TURN_STEPS as f64;
+            let pose = Self::screwed(&begin, &point, &axis, -s * std::f64::consts::TAU, -s * pitch);
+            let last = *path.last().expect("starts with the command");
+            path.push(self.ik(arm, &pose, &last)?);
+        }
+        self.follow(arm, &path, SLOW)?;
+        self.loosened.insert(k);
+        Ok(())
+    }
+
+    /// Release: open, let go, check that an unsecured part stays put, back off and go home.
+    fn release(&mut self, arm: usize) -> Result<(), Failure> {
+        let stroke = self.options.gripper.stroke;
+        self.world()?.set_opening(arm, stroke);
+        self.settle(0.2)?;
+        let part = self.world()?.let_go(arm);
+        self.released_at = part.and_then(|k| Some((k, self.world.as_ref()?.pose(k)?)));
+        self.settle(0.5)?;
+        if let Some((k, before)) = self.released_at {
+            let after = self.world()?.pose(k).unwrap_or(before);
+            let moved = pose_error(&before, &after).0;
+            if moved > 1e-3 {
+                self.findings.push(format!(
+                    "{} moved {:.1} mm after the {} arm let go of it{}",
+                    self.asm.parts[k].name,
+                    moved * 1e3,
+                    self.arms[arm].name,
+                    if self.links.contains_key(&k) { "" } else { " (nothing secures it)" }
+                ));
+            }
+        }
+        self.back_off(arm)?;
+        let home = self.arms[arm].home;
+        self.move_joints(arm, &home)
+    }
+
+    /// Backs the gripper off along its approach axis (flange −Z) by a few centimetres.
+    fn back_off(&mut self, arm: usize) -> Result<(), Failure> {
+        let back = self.flange_commanded(arm) * Translation3::new(0.0, 0.0, -0.06);
+        match self.move_straight(arm, &back, SLOW) {
+            Err(Failure::Unreachable(_)) => Ok(()),
+            other => other,
+        }
+    }
+}
