@@ -95,13 +95,10 @@ fn trajectory_respects_limits_and_passes_every_waypoint() {
             peak[i] = peak[i].max(v.abs());
         }
     }
-    for k in 1..q.len() - 1 {
-        for i in 0..6 {
-            let a = (q[k + 1][i] - 2.0 * q[k][i] + q[k - 1][i]) / (dt * dt);
-            assert!(
-                a.abs() <= limits.acceleration[i] * (1.0 + 1e-6) + 1e-6,
-                "a{i} = {a} at {k}"
-            );
+    for (k, w) in q.windows(3).enumerate() {
+        for (i, amax) in limits.acceleration.iter().enumerate() {
+            let a = (w[2][i] - 2.0 * w[1][i] + w[0][i]) / (dt * dt);
+            assert!(a.abs() <= amax * (1.0 + 1e-6) + 1e-6, "a{i} = {a} at {k}");
         }
     }
     // Not trivially slow: on the third segment (joint 6 moves 4.7 rad, the largest share of
@@ -156,7 +153,7 @@ fn flange_in_a_box_hits_the_box_unless_ignored() {
         label: "peg".to_string(),
     };
     let hit = clear
-        .check(0, &HOME, &[], &[part.clone()], &[])
+        .check(0, &HOME, &[], std::slice::from_ref(&part), &[])
         .unwrap_err();
     assert_eq!(hit.what, "left peg and box");
     assert_eq!(clear.check(0, &HOME, &[], &[part], &["box"]), Ok(()));

@@ -281,7 +281,7 @@ impl CollisionWorld {
         }
         if margin > 0.0 {
             query::distance(&a.pose, &*a.shape, &b.pose, &*b.shape)
-                .map_or(true, |d| !(d.distance >= margin))
+                .map_or(true, |d| d.distance.is_nan() || d.distance < margin)
         } else {
             query::intersection_test(&a.pose, &*a.shape, &b.pose, &*b.shape)
                 .map_or(true, |i| i.intersecting)
@@ -372,7 +372,7 @@ impl CollisionWorld {
     }
 
     /// Checks the straight joint-space segment from `a` to `b` at configurations no more than
-    /// `step` radians apart on any joint (both ends included), with [`check`](Self::check)'s
+    /// `step` radians apart on any joint (both ends included, the interior in bisection order), with [`check`](Self::check)'s
     /// arguments. `step` is clamped to at least 1e-4 rad (NaN: 0.01), and at most 100 000
     /// configurations are checked; a longer segment is reported as a [`Hit`].
     #[allow(clippy::too_many_arguments)]
@@ -400,16 +400,20 @@ impl CollisionWorld {
             });
         }
         let n = n as usize;
-        // Ends first: a blocked end fails fast.
+        // Ends first, then bisection order (midpoint, quarters, …): a blocked edge fails fast.
         self.check(arm, a, others, held, ignore)?;
         self.check(arm, b, others, held, ignore)?;
-        for k in 1..n {
-            let f = k as f64 / n as f64;
-            let mut q = [0.0; 6];
-            for i in 0..6 {
-                q[i] = a[i] + f * (b[i] - a[i]);
+        let mut stride = n.next_power_of_two() / 2;
+        while stride >= 1 {
+            for k in (stride..n).step_by(2 * stride) {
+                let f = k as f64 / n as f64;
+                let mut q = [0.0; 6];
+                for i in 0..6 {
+                    q[i] = a[i] + f * (b[i] - a[i]);
+                }
+                self.check(arm, &q, others, held, ignore)?;
             }
-            self.check(arm, &q, others, held, ignore)?;
+            stride /= 2;
         }
         Ok(())
     }

@@ -156,7 +156,7 @@ pub fn rrt_connect(
     options: &RrtOptions,
 ) -> Option<Vec<Joints>> {
     let step = options.step;
-    if !(step.is_finite() && step > 0.0) || !finite(start) || !finite(goal) {
+    if !(step.is_finite() && step > 0.0 && finite(start) && finite(goal)) {
         return None;
     }
     if !limits.contains(start) || !limits.contains(goal) || !free(start) || !free(goal) {
@@ -223,8 +223,9 @@ pub fn rrt_connect(
 
 /// Shortens `path` by random shortcuts: `iterations` times, two random points on two different
 /// edges are joined directly if `edge_free` accepts the edge between them, dropping the
-/// configurations in between. The ends stay; the result is never longer than `path` and is the
-/// same for the same seed. Paths with non-finite configurations are returned unchanged.
+/// configurations in between; then every waypoint whose neighbours `edge_free` can join directly
+/// is dropped. The ends stay; the result is never longer than `path` and is the same for the
+/// same seed. Paths with non-finite configurations are returned unchanged.
 pub fn shortcut(
     path: &[Joints],
     edge_free: &dyn Fn(&Joints, &Joints) -> bool,
@@ -265,6 +266,16 @@ pub fn shortcut(
         // Drop points equal to their predecessor (t = 0 or 1).
         next.dedup();
         path = next;
+    }
+    // Finally drop every waypoint its neighbours can do without (near-duplicates the random
+    // points leave behind, corners the shortcuts made unnecessary).
+    let mut k = 1;
+    while k + 1 < path.len() {
+        if edge_free(&path[k - 1], &path[k + 1]) {
+            path.remove(k);
+        } else {
+            k += 1;
+        }
     }
     path
 }

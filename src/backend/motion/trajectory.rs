@@ -94,7 +94,7 @@ fn distance(a: &Joints, b: &Joints) -> f64 {
 
 fn unit(a: &Joints, b: &Joints) -> Option<Joints> {
     let d = distance(a, b);
-    if !(d > 0.0) {
+    if d.is_nan() || d <= 0.0 {
         return None;
     }
     let mut u = [0.0; 6];
@@ -158,11 +158,10 @@ impl Trajectory {
                 }
             }
             let (mut speed, mut accel) = (f64::INFINITY, f64::INFINITY);
-            for i in 0..6 {
-                if dir[i].abs() > 0.0 {
-                    speed = speed.min(positive(limits.velocity[i]) * scale / dir[i].abs());
-                    accel =
-                        accel.min(positive(limits.acceleration[i]) * scale * scale / dir[i].abs());
+            for (i, u) in dir.iter().map(|u| u.abs()).enumerate() {
+                if u > 0.0 {
+                    speed = speed.min(positive(limits.velocity[i]) * scale / u);
+                    accel = accel.min(positive(limits.acceleration[i]) * scale * scale / u);
                 }
             }
             let length = arc[last] - arc[k];
@@ -234,11 +233,8 @@ impl Trajectory {
         } else {
             1.0
         };
-        let mut q = [0.0; 6];
-        for i in 0..6 {
-            q[i] = self.points[a][i] + f * (self.points[b][i] - self.points[a][i]);
-        }
-        q
+        let (pa, pb) = (&self.points[a], &self.points[b]);
+        std::array::from_fn(|i| pa[i] + f * (pb[i] - pa[i]))
     }
 
     /// The waypoints the trajectory passes through, in order (the path as given, up to its first
@@ -278,16 +274,19 @@ mod tests {
 
     #[test]
     fn trapezoid_duration_matches_closed_form() {
-        // 2 rad on joint 1 at π rad/s and 3 rad/s²: ramps of π/3 s covering π²/6 rad each.
-        let tr = Trajectory::new(&[[0.0; 6], [2.0, 0.0, 0.0, 0.0, 0.0, 0.0]], &Limits::UR5);
+        // 4 rad on joint 1 at π rad/s and 3 rad/s²: ramps of π/3 s covering π²/6 rad each.
+        let tr = Trajectory::new(&[[0.0; 6], [4.0, 0.0, 0.0, 0.0, 0.0, 0.0]], &Limits::UR5);
         let v = std::f64::consts::PI;
-        let expected = 2.0 * v / 3.0 + (2.0 - v * v / 3.0) / v;
+        let expected = 2.0 * v / 3.0 + (4.0 - v * v / 3.0) / v;
         assert!(
             (tr.duration() - expected).abs() < 1e-12,
             "{}",
             tr.duration()
         );
-        assert!((tr.sample(tr.duration() / 2.0)[0] - 1.0).abs() < 1e-12);
+        assert!((tr.sample(tr.duration() / 2.0)[0] - 2.0).abs() < 1e-12);
+        // 1 rad is too short to reach π rad/s: a triangle of 2·sqrt(1/3) s.
+        let tr = Trajectory::new(&[[0.0; 6], [0.0, 1.0, 0.0, 0.0, 0.0, 0.0]], &Limits::UR5);
+        assert!((tr.duration() - 2.0 * (1.0f64 / 3.0).sqrt()).abs() < 1e-12);
     }
 
     #[test]
