@@ -1,12 +1,5 @@
-//! A kinematic collision model of UR5 arms, their tools, carried parts and static obstacles.
-//!
-//! Every link is a capsule (the base column a cylinder, the flange a disc) placed by forward
-//! kinematics: no dynamics, no contact forces, only "would these shapes come closer than the
-//! margin at this configuration". The capsules follow the real UR5 rather than the DH skeleton:
-//! the DH model nets the real 0.13585 m shoulder offset and −0.1197 m elbow offset along the
-//! joint-2 axis into `d4` = 0.10915 m, so the upper arm here runs 0.13585 m along that axis and
-//! the forearm 0.01615 m. Radii (0.075 m base and shoulder, 0.06 m upper arm, 0.045 m forearm
-//! and wrist) enclose the housings, so the model errs towards reporting a collision.
+//! A kinematic collision model of UR5 arms, their tools, carried parts and static obstacles
+//! (the approximation is described at [`ArmModel`]).
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use parry3d::bounding_volume::BoundingVolume;
@@ -26,6 +19,16 @@ const WRIST_OFFSET: f64 = 0.093;
 
 /// One arm for collision checking: its kinematics, where it stands and what it carries on its
 /// flange.
+///
+/// Every link is a capsule (the base column a cylinder, the flange a disc) placed by forward
+/// kinematics: no dynamics, no contact forces, only "would these shapes come closer than the
+/// margin at this configuration". The capsules follow the real UR5 rather than the DH skeleton:
+/// the DH model nets the real 0.13585 m shoulder offset and −0.1197 m elbow offset along the
+/// joint-2 axis into `d4` = 0.10915 m, so here the upper arm runs 0.13585 m along that axis and
+/// the forearm 0.01615 m, joined by an elbow capsule along the axis. Radii (0.075 m base column
+/// and shoulder, 0.06 m upper arm and elbow, 0.045 m forearm and wrist, 0.0315 m flange) enclose
+/// the housings, so the model errs towards reporting a collision. The offsets are the UR5's; the
+/// link lengths come from [`ArmModel::ur`].
 #[derive(Debug, Clone)]
 pub struct ArmModel {
     /// The arm's name, used in [`Hit`] messages ("left link 3 and table").
@@ -63,20 +66,14 @@ pub struct Held {
     pub label: String,
 }
 
-/// Why a configuration is not free: the first pair of shapes found too close.
-#[derive(Debug, Clone, PartialEq, Eq)]
+/// Why a configuration is not free: the first pair of shapes found too close (or why the
+/// configuration could not be checked). Displays as `what`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{what}")]
 pub struct Hit {
     /// The two things that collide, e.g. "left link 3 and table".
     pub what: String,
 }
-
-impl std::fmt::Display for Hit {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.what)
-    }
-}
-
-impl std::error::Error for Hit {}
 
 /// Arms, obstacles and a safety margin: everything a configuration is checked against.
 #[derive(Debug, Clone)]
@@ -109,15 +106,12 @@ fn capsule(a: [f64; 3], b: [f64; 3], radius: f64) -> SharedShape {
 }
 
 /// A cylinder along Z from `z0` to `z1` of the frame it is placed in: (local pose, shape).
-fn cylinder_z(z0: f64, z1: f64, radius: f64) -> (Isometry3<f64>, SharedShape) {
-    let pose = Isometry3::from_parts(
-        Translation3::new(0.0, 0.0, 0.5 * (z0 + z1)),
-        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2),
-    );
-    (
-        pose,
-        SharedShape::cylinder((0.5 * (z1 - z0)).abs() as f32, radius as f32),
-    )
+fn cylinder_z(z0: f64, z1: f64, r: f64) -> (Isometry3<f64>, SharedShape) {
+    // parry's cylinders run along Y.
+    let up = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
+    let pose = Isometry3::from_parts(Translation3::new(0.0, 0.0, 0.5 * (z0 + z1)), up);
+    let half = (0.5 * (z1 - z0)).abs() as f32;
+    (pose, SharedShape::cylinder(half, r as f32))
 }
 
 impl ArmModel {
@@ -133,7 +127,7 @@ impl ArmModel {
 
     /// The arm's collision shapes at `q`, each as (link, world pose, shape): link 0 is the base
     /// column, 1…6 the links moved by joints 1…6 (a link may have several shapes), [`TOOL`] the
-    /// tool's shapes. See the module documentation for the approximation.
+    /// tool's shapes. See [`ArmModel`] for the approximation.
     pub fn shapes(&self, q: &Joints) -> Vec<(usize, Isometry3<f64>, SharedShape)> {
         let ur = &self.ur;
         let f = ur.frames(q);
@@ -141,35 +135,23 @@ impl ArmModel {
         let forearm = ur.d4 - WRIST_OFFSET;
         let (base_pose, base_shape) = cylinder_z(0.0, ur.d1, 0.075);
         let (flange_pose, flange_shape) = cylinder_z(-0.01, 0.0, 0.0315);
+        let (s, f) = (SHOULDER_OFFSET, forearm);
+        let upper = capsule([-ur.a2, 0.0, s], [0.0, 0.0, s], 0.06);
+        let fore = capsule([-ur.a3, 0.0, f], [0.0, 0.0, f], 0.045);
         let mut out = vec![
             (0, self.base * base_pose, base_shape),
-            (1, w(0), capsule_z(0.0, SHOULDER_OFFSET, 0.075)),
-            (
-                2,
-                w(1),
-                capsule(
-                    [-ur.a2, 0.0, SHOULDER_OFFSET],
-                    [0.0, 0.0, SHOULDER_OFFSET],
-                    0.06,
-                ),
-            ),
-            (2, w(1), capsule_z(forearm, SHOULDER_OFFSET, 0.06)),
-            (
-                3,
-                w(2),
-                capsule([-ur.a3, 0.0, forearm], [0.0, 0.0, forearm], 0.045),
-            ),
-            (4, w(2), capsule_z(forearm, ur.d4, 0.045)),
+            (1, w(0), capsule_z(0.0, s, 0.075)),
+            (2, w(1), upper),
+            (2, w(1), capsule_z(f, s, 0.06)),
+            (3, w(2), fore),
+            (4, w(2), capsule_z(f, ur.d4, 0.045)),
             (4, w(3), capsule_z(0.0, ur.d5, 0.045)),
             (5, w(4), capsule_z(0.0, (ur.d6 - 0.045).max(0.0), 0.045)),
             (6, w(5) * flange_pose, flange_shape),
         ];
         let flange = w(5);
-        out.extend(
-            self.tool
-                .iter()
-                .map(|(pose, shape)| (TOOL, flange * pose, shape.clone())),
-        );
+        let tool = self.tool.iter();
+        out.extend(tool.map(|(pose, shape)| (TOOL, flange * pose, shape.clone())));
         out
     }
 }
@@ -185,6 +167,7 @@ enum Owner {
     Obstacle(usize),
 }
 
+/// A shape placed for one check, with its bounding box for a quick rejection.
 struct Body {
     owner: Owner,
     pose: Pose,
@@ -192,25 +175,33 @@ struct Body {
     aabb: parry3d::bounding_volume::Aabb,
 }
 
+impl Body {
+    fn new(owner: Owner, iso: &Isometry3<f64>, shape: SharedShape) -> Body {
+        let pose = to_parry(iso);
+        let aabb = shape.compute_aabb(&pose);
+        Body {
+            owner,
+            pose,
+            shape,
+            aabb,
+        }
+    }
+}
+
 fn finite_pose(iso: &Isometry3<f64>) -> bool {
     iso.translation.vector.iter().all(|x| x.is_finite())
         && iso.rotation.coords.iter().all(|x| x.is_finite())
 }
 
-/// Whether the moving arm's own bodies `a` and `b` are a pair worth checking: links at least two
-/// apart, except the base column and the upper arm (they touch at the shoulder by
-/// construction), the wrist group 4–6 among itself and against the tool and held parts (the
-/// wrist cannot bring them together), and a held part against its own tool.
+/// Whether the moving arm's own bodies `a` and `b` are a pair worth checking (the pairs are
+/// listed at [`CollisionWorld::check`]); `l >= 4` is the wrist group or the tool.
 fn self_pair(a: Owner, b: Owner) -> bool {
-    let wrist_or_tool = |l: usize| l >= 4;
     match (a, b) {
         (Owner::Link(_, i), Owner::Link(_, j)) => {
             let (i, j) = (i.min(j), i.max(j));
             j - i >= 2 && (i, j) != (0, 2) && !(i >= 4 && j >= 4)
         }
-        (Owner::Link(_, l), Owner::Held(..)) | (Owner::Held(..), Owner::Link(_, l)) => {
-            !wrist_or_tool(l)
-        }
+        (Owner::Link(_, l), Owner::Held(..)) | (Owner::Held(..), Owner::Link(_, l)) => l < 4,
         _ => false,
     }
 }
@@ -236,34 +227,21 @@ impl CollisionWorld {
     /// arm's base is not finite or `q` is outside the joint limits.
     fn bodies(&self, a: usize, q: &Joints, held: &[Held], ignore: &[&str]) -> Option<Vec<Body>> {
         let arm = &self.arms[a];
-        if !q.iter().all(|x| x.is_finite()) || !arm.ur.limits.contains(q) {
-            return None;
-        }
-        if !finite_pose(&arm.base) {
+        let valid = q.iter().all(|x| x.is_finite()) && arm.ur.limits.contains(q);
+        if !valid || !finite_pose(&arm.base) {
             return None;
         }
         let flange = arm.base * arm.ur.forward(q);
-        let mut out: Vec<Body> = Vec::new();
-        let mut push = |owner, iso: &Isometry3<f64>, shape: SharedShape| {
-            let pose = to_parry(iso);
-            let aabb = shape.compute_aabb(&pose);
-            out.push(Body {
-                owner,
-                pose,
-                shape,
-                aabb,
-            });
-        };
-        for (link, iso, shape) in arm.shapes(q) {
-            push(Owner::Link(a, link), &iso, shape);
-        }
+        let mut out: Vec<Body> = (arm.shapes(q).into_iter())
+            .map(|(link, iso, shape)| Body::new(Owner::Link(a, link), &iso, shape))
+            .collect();
         let carried = |h: &Held| h.arm == a && !ignore.contains(&h.label.as_str());
         for (h, part) in held.iter().enumerate().filter(|(_, h)| carried(h)) {
             let iso = flange * part.in_flange;
             if !finite_pose(&iso) {
                 return None;
             }
-            push(Owner::Held(a, h), &iso, part.shape.clone());
+            out.push(Body::new(Owner::Held(a, h), &iso, part.shape.clone()));
         }
         Some(out)
     }
@@ -291,11 +269,13 @@ impl CollisionWorld {
     /// Checks arm `arm` at configuration `q`: its links, tool and the parts in `held` it carries
     /// against every obstacle whose label is not in `ignore`, against the other arms' links,
     /// tools and held parts at their configurations in `others` (indexed like `arms`; this arm's
-    /// entry is ignored and may be absent if it is the last), and against its own links (see
-    /// the module documentation for the pairs skipped). The arm's base column and link 1 are
-    /// not checked against an obstacle labelled "table": they stand on it. Held parts labelled
-    /// in `ignore` are skipped too. A non-finite or out-of-limits configuration, an unknown arm
-    /// or a missing configuration is reported as a [`Hit`].
+    /// entry is ignored and may be absent if it is the last), and against its own links. The
+    /// arm's base column and link 1 are not checked against an obstacle labelled "table": they
+    /// stand on it. Held parts labelled in `ignore` are skipped too. Self-collision covers links
+    /// at least two apart, except the base column and upper arm (they touch at the shoulder by
+    /// construction) and the wrist group 4–6 among itself and against the tool; a held part is
+    /// checked against links 0–3 only (not its own tool or wrist). A non-finite or
+    /// out-of-limits configuration, an unknown arm or a missing configuration is a [`Hit`].
     pub fn check(
         &self,
         arm: usize,
@@ -335,13 +315,7 @@ impl CollisionWorld {
                     what: format!("obstacle {} has a non-finite pose", obstacle.label),
                 });
             }
-            let pose = to_parry(&obstacle.pose);
-            let body = Body {
-                owner: Owner::Obstacle(o),
-                aabb: obstacle.shape.compute_aabb(&pose),
-                pose,
-                shape: obstacle.shape.clone(),
-            };
+            let body = Body::new(Owner::Obstacle(o), &obstacle.pose, obstacle.shape.clone());
             for a in &moving {
                 let stands_on = obstacle.label == "table"
                     && matches!(a.owner, Owner::Link(_, 0) | Owner::Link(_, 1));
