@@ -156,7 +156,24 @@ fn flange_in_a_box_hits_the_box_unless_ignored() {
         .check(0, &HOME, &[], std::slice::from_ref(&part), &[])
         .unwrap_err();
     assert_eq!(hit.what, "left peg and box");
-    assert_eq!(clear.check(0, &HOME, &[], &[part], &["box"]), Ok(()));
+    assert_eq!(
+        clear.check(0, &HOME, &[], std::slice::from_ref(&part), &["box"]),
+        Ok(())
+    );
+    // So is a gripper reaching into it.
+    let mut gripper = clear.clone();
+    gripper.arms[0].tool = vec![(
+        Translation3::new(0.0, 0.0, 0.06).into(),
+        SharedShape::cuboid(0.02, 0.04, 0.06),
+    )];
+    let hit = gripper.check(0, &HOME, &[], &[], &[]).unwrap_err();
+    assert_eq!(hit.what, "left tool and box");
+    // A part held by an arm that does not exist is an error, not a panic.
+    let stray = Held {
+        arm: 5,
+        ..part.clone()
+    };
+    assert!(clear.check(0, &HOME, &[], &[stray], &["box"]).is_err());
 }
 
 #[test]

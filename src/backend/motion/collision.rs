@@ -75,6 +75,12 @@ pub struct Hit {
     pub what: String,
 }
 
+impl Hit {
+    fn new(what: impl Into<String>) -> Hit {
+        Hit { what: what.into() }
+    }
+}
+
 /// Arms, obstacles and a safety margin: everything a configuration is checked against.
 #[derive(Debug, Clone)]
 pub struct CollisionWorld {
@@ -218,9 +224,7 @@ impl CollisionWorld {
     }
 
     fn hit(&self, a: Owner, b: Owner, held: &[Held]) -> Hit {
-        Hit {
-            what: format!("{} and {}", self.name(a, held), self.name(b, held)),
-        }
+        Hit::new(format!("{} and {}", self.name(a, held), self.name(b, held)))
     }
 
     /// Every body of arm `a` at `q`: links, tool and the parts it holds; `None` if `q` or the
@@ -232,7 +236,11 @@ impl CollisionWorld {
             return None;
         }
         let flange = arm.base * arm.ur.forward(q);
-        let mut out: Vec<Body> = (arm.shapes(q).into_iter())
+        let shapes = arm.shapes(q);
+        if !shapes.iter().all(|(_, iso, _)| finite_pose(iso)) {
+            return None; // a non-finite tool pose
+        }
+        let mut out: Vec<Body> = (shapes.into_iter())
             .map(|(link, iso, shape)| Body::new(Owner::Link(a, link), &iso, shape))
             .collect();
         let carried = |h: &Held| h.arm == a && !ignore.contains(&h.label.as_str());
@@ -275,7 +283,8 @@ impl CollisionWorld {
     /// at least two apart, except the base column and upper arm (they touch at the shoulder by
     /// construction) and the wrist group 4–6 among itself and against the tool; a held part is
     /// checked against links 0–3 only (not its own tool or wrist). A non-finite or
-    /// out-of-limits configuration, an unknown arm or a missing configuration is a [`Hit`].
+    /// out-of-limits configuration, a non-finite pose, an unknown arm (also in `held`) or a
+    /// missing configuration is a [`Hit`].
     pub fn check(
         &self,
         arm: usize,
@@ -285,13 +294,13 @@ impl CollisionWorld {
         ignore: &[&str],
     ) -> Result<(), Hit> {
         let Some(model) = self.arms.get(arm) else {
-            return Err(Hit {
-                what: format!("arm {arm} does not exist"),
-            });
+            return Err(Hit::new(format!("arm {arm} does not exist")));
         };
-        let invalid = |name: &str| Hit {
-            what: format!("{name} configuration is not finite or outside its joint limits"),
-        };
+        let invalid = |name: &str| Hit::new(format!("{name}: invalid configuration or pose"));
+        if let Some(h) = held.iter().find(|h| h.arm >= self.arms.len()) {
+            let (label, k) = (&h.label, h.arm);
+            return Err(Hit::new(format!("{label} is held by a missing arm {k}")));
+        }
         let moving = self
             .bodies(arm, q, held, ignore)
             .ok_or_else(|| invalid(&model.name))?;
@@ -311,9 +320,8 @@ impl CollisionWorld {
                 continue;
             }
             if !finite_pose(&obstacle.pose) {
-                return Err(Hit {
-                    what: format!("obstacle {} has a non-finite pose", obstacle.label),
-                });
+                let label = &obstacle.label;
+                return Err(Hit::new(format!("obstacle {label} has a non-finite pose")));
             }
             let body = Body::new(Owner::Obstacle(o), &obstacle.pose, obstacle.shape.clone());
             for a in &moving {
@@ -328,9 +336,9 @@ impl CollisionWorld {
         // Other arms.
         for other in (0..self.arms.len()).filter(|&k| k != arm) {
             let name = &self.arms[other].name;
-            let qo = others.get(other).ok_or_else(|| Hit {
-                what: format!("no configuration given for {name}"),
-            })?;
+            let qo = others
+                .get(other)
+                .ok_or_else(|| Hit::new(format!("no configuration given for {name}")))?;
             let bodies = self
                 .bodies(other, qo, held, ignore)
                 .ok_or_else(|| invalid(name))?;
@@ -346,9 +354,10 @@ impl CollisionWorld {
     }
 
     /// Checks the straight joint-space segment from `a` to `b` at configurations no more than
-    /// `step` radians apart on any joint (both ends included, the interior in bisection order), with [`check`](Self::check)'s
-    /// arguments. `step` is clamped to at least 1e-4 rad (NaN: 0.01), and at most 100 000
-    /// configurations are checked; a longer segment is reported as a [`Hit`].
+    /// `step` radians apart on any joint (both ends first, then the interior in bisection
+    /// order), with [`check`](Self::check)'s arguments. `step` is clamped to at least 1e-4 rad
+    /// (NaN: 0.01), and at most 100 000 configurations are checked; a longer segment is a
+    /// [`Hit`].
     #[allow(clippy::too_many_arguments)]
     pub fn segment(
         &self,
@@ -363,15 +372,12 @@ impl CollisionWorld {
         let step = if step.is_nan() { 0.01 } else { step.max(1e-4) };
         let span = (0..6).map(|i| (b[i] - a[i]).abs()).fold(0.0, f64::max);
         if !span.is_finite() || !a.iter().chain(b).all(|x| x.is_finite()) {
-            return Err(Hit {
-                what: "segment end is not finite".to_string(),
-            });
+            return Err(Hit::new("segment end is not finite"));
         }
         let n = (span / step).ceil().max(1.0);
         if n > 100_000.0 {
-            return Err(Hit {
-                what: format!("segment of {span} rad is too long to check at {step} rad"),
-            });
+            let what = format!("segment of {span} rad is too long to check at {step} rad");
+            return Err(Hit::new(what));
         }
         let n = n as usize;
         // Ends first, then bisection order (midpoint, quarters, …): a blocked edge fails fast.
@@ -381,10 +387,7 @@ impl CollisionWorld {
         while stride >= 1 {
             for k in (stride..n).step_by(2 * stride) {
                 let f = k as f64 / n as f64;
-                let mut q = [0.0; 6];
-                for i in 0..6 {
-                    q[i] = a[i] + f * (b[i] - a[i]);
-                }
+                let q = std::array::from_fn(|i| a[i] + f * (b[i] - a[i]));
                 self.check(arm, &q, others, held, ignore)?;
             }
             stride /= 2;
