@@ -10,17 +10,19 @@
 //! | [`CollisionWorld::segment`] | is the straight joint-space move `a → b` clear? |
 //! | [`rrt_connect`], [`shortcut`] | a collision-free joint path around what is in the way |
 //! | [`plan`] | the straight move if it is clear, else a shortcut RRT-Connect path |
-//! | [`Trajectory`] | timing of a path within the joints' velocity and acceleration limits |
+//! | [`Trajectory`] | timing of a path within the joints' velocity and acceleration limits (trapezoidal profiles, stopping at every corner) |
 //!
 //! **The approximation.** Links are capsules around the real UR5's housings ([`ArmModel`]),
 //! checked by forward kinematics at discrete configurations along each edge, with a safety
-//! margin. It is a kinematic model: fast (microseconds per configuration), conservative (the
-//! capsules enclose the links), and blind between samples — a segment is checked at joint
-//! steps of at most `check_step`, so the margin must cover how far a link moves in one step
-//! (about `check_step` × the link's distance from the joints, ~1 m for the UR5). Obstacles and
-//! parts are whatever `parry3d` shape the caller supplies, in metres. Why kinematic: the skill
-//! loop needs a yes/no and a path in milliseconds, and the rapier backend then only has to
-//! follow it.
+//! margin. It is a kinematic model: fast (about 0.1 ms per configuration of one arm in a debug
+//! build), conservative (the capsules enclose the links), and blind between samples — a segment
+//! is checked at joint steps of at most `check_step`, so the margin must cover how far a point
+//! of the arm moves between two samples (up to `check_step` × the sum of its distances from the
+//! joint axes, a few metres for the UR5: 0.01 rad steps want a margin of 1–2 cm). Obstacles
+//! and parts are whatever `parry3d` shape the caller supplies, in metres (f32 inside parry).
+//!
+//! Why kinematic: the skill loop needs a yes/no and a path in milliseconds, deterministic for a
+//! seed, and the physics backend then only has to follow it.
 
 #![deny(missing_docs)]
 
