@@ -49,12 +49,12 @@ pub struct PlanOptions {
 
 impl Default for PlanOptions {
     /// [`RrtOptions::default`], 0.01 rad checks (≈ 1 cm at the tool, the order of a margin),
-    /// 200 shortcut attempts.
+    /// 100 shortcut attempts.
     fn default() -> Self {
         PlanOptions {
             rrt: RrtOptions::default(),
             check_step: 0.01,
-            shortcut_iterations: 200,
+            shortcut_iterations: 100,
         }
     }
 }

@@ -315,6 +315,25 @@ mod tests {
         assert!(len(&short) <= len(&path) + 1e-9);
         assert_eq!(short.first(), Some(&start));
         assert_eq!(short.last(), Some(&goal));
+        // A window around start and goal (q[1] up to 1.5 > 1) still holds the detour; same seed,
+        // same path.
+        let local = RrtOptions {
+            sample_window: Some(1.5),
+            ..options
+        };
+        let windowed = rrt_connect(&start, &goal, &limits, &free, &edge, &local).unwrap();
+        assert!(windowed.iter().all(|q| q[2].abs() <= 1.5 && q[1] <= 1.5));
+        assert_eq!(
+            rrt_connect(&start, &goal, &limits, &free, &edge, &local),
+            Some(windowed)
+        );
+        // A window too small for the detour (q[1] ≤ 0.5 < 1) finds nothing.
+        let tight = RrtOptions {
+            sample_window: Some(0.5),
+            max_iterations: 300,
+            ..options
+        };
+        assert!(rrt_connect(&start, &goal, &limits, &free, &edge, &tight).is_none());
     }
 
     #[test]
