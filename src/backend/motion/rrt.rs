@@ -294,7 +294,7 @@ mod tests {
 
     #[test]
     fn plans_around_a_wall_in_a_toy_world() {
-        // Joint 1 and 2 only; a wall at q1 ∈ [-0.2, 0.2] for q2 < 1.
+        // Joints 1 and 2 only: a wall at q[0] ∈ [-0.2, 0.2] for q[1] < 1.
         let blocked = |q: &Joints| q[0].abs() < 0.2 && q[1] < 1.0;
         let free = |q: &Joints| !blocked(q);
         let edge = |a: &Joints, b: &Joints| (0..=50).all(|k| free(&lerp(a, b, k as f64 / 50.0)));
