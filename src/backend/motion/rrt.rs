@@ -156,7 +156,7 @@ pub fn rrt_connect(
     options: &RrtOptions,
 ) -> Option<Vec<Joints>> {
     let step = options.step;
-    if !(step.is_finite() && step > 0.0) || !finite(start) || !finite(goal) {
+    if !(step.is_finite() && step > 0.0 && finite(start) && finite(goal)) {
         return None;
     }
     if !limits.contains(start) || !limits.contains(goal) || !free(start) || !free(goal) {
@@ -223,8 +223,9 @@ pub fn rrt_connect(
 
 /// Shortens `path` by random shortcuts: `iterations` times, two random points on two different
 /// edges are joined directly if `edge_free` accepts the edge between them, dropping the
-/// configurations in between. The ends stay; the result is never longer than `path` and is the
-/// same for the same seed. Paths with non-finite configurations are returned unchanged.
+/// configurations in between; then every waypoint whose neighbours `edge_free` can join directly
+/// is dropped. The ends stay; the result is never longer than `path` and is the same for the
+/// same seed. Paths with non-finite configurations are returned unchanged.
 pub fn shortcut(
     path: &[Joints],
     edge_free: &dyn Fn(&Joints, &Joints) -> bool,
@@ -266,6 +267,16 @@ pub fn shortcut(
         next.dedup();
         path = next;
     }
+    // Finally drop every waypoint its neighbours can do without (near-duplicates the random
+    // points leave behind, corners the shortcuts made unnecessary).
+    let mut k = 1;
+    while k + 1 < path.len() {
+        if edge_free(&path[k - 1], &path[k + 1]) {
+            path.remove(k);
+        } else {
+            k += 1;
+        }
+    }
     path
 }
 
@@ -283,7 +294,7 @@ mod tests {
 
     #[test]
     fn plans_around_a_wall_in_a_toy_world() {
-        // Joint 1 and 2 only; a wall at q1 ∈ [-0.2, 0.2] for q2 < 1.
+        // Joints 1 and 2 only: a wall at q[0] ∈ [-0.2, 0.2] for q[1] < 1.
         let blocked = |q: &Joints| q[0].abs() < 0.2 && q[1] < 1.0;
         let free = |q: &Joints| !blocked(q);
         let edge = |a: &Joints, b: &Joints| (0..=50).all(|k| free(&lerp(a, b, k as f64 / 50.0)));
@@ -304,6 +315,25 @@ mod tests {
         assert!(len(&short) <= len(&path) + 1e-9);
         assert_eq!(short.first(), Some(&start));
         assert_eq!(short.last(), Some(&goal));
+        // A window around start and goal (q[1] up to 1.5 > 1) still holds the detour; same seed,
+        // same path.
+        let local = RrtOptions {
+            sample_window: Some(1.5),
+            ..options
+        };
+        let windowed = rrt_connect(&start, &goal, &limits, &free, &edge, &local).unwrap();
+        assert!(windowed.iter().all(|q| q[2].abs() <= 1.5 && q[1] <= 1.5));
+        assert_eq!(
+            rrt_connect(&start, &goal, &limits, &free, &edge, &local),
+            Some(windowed)
+        );
+        // A window too small for the detour (q[1] ≤ 0.5 < 1) finds nothing.
+        let tight = RrtOptions {
+            sample_window: Some(0.5),
+            max_iterations: 300,
+            ..options
+        };
+        assert!(rrt_connect(&start, &goal, &limits, &free, &edge, &tight).is_none());
     }
 
     #[test]
