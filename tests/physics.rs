@@ -33,7 +33,7 @@ fn poses(w: &CellWorld, n: usize) -> Vec<Isometry3<f64>> {
 fn the_kitting_scene_rests_on_the_table() {
     let l = board();
     let cell = Workcell::default();
-    let start = cell.kitting_poses(&l.assembly);
+    let start = cell.kitting_poses(&l.assembly, &[]);
     let fixed: Vec<bool> = l.assembly.parts.iter().map(|p| p.grounded).collect();
     let mut w = CellWorld::new(&l.assembly, &l.analysis, &cell, &start, &fixed);
     w.run(1.5);
@@ -81,7 +81,7 @@ fn an_attached_part_follows_and_a_detached_one_falls() {
     let l = board();
     let cell = Workcell::default();
     // The cap held 5 cm above the table by a fixed joint to the (fixed) plate, then let go.
-    let mut start = cell.kitting_poses(&l.assembly);
+    let mut start = cell.kitting_poses(&l.assembly, &[]);
     start[2] = Isometry3::translation(0.3, -0.3, 0.05);
     let fixed: Vec<bool> = l.assembly.parts.iter().map(|p| p.grounded).collect();
     let mut w = CellWorld::new(&l.assembly, &l.analysis, &cell, &start, &fixed);
@@ -108,7 +108,7 @@ fn the_wrs2020_kitting_scene_rests_on_the_table() {
     }
     let l = import::load_document(Path::new("fixtures/o2ac/wrs2020.yaml")).unwrap();
     let cell = Workcell::default();
-    let start = cell.kitting_poses(&l.assembly);
+    let start = cell.kitting_poses(&l.assembly, &[]);
     let fixed: Vec<bool> = l.assembly.parts.iter().map(|p| p.grounded).collect();
     let mut w = CellWorld::new(&l.assembly, &l.analysis, &cell, &start, &fixed);
     w.run(1.0);
@@ -132,7 +132,7 @@ fn a_ur5_holds_under_gravity_and_follows_its_motors() {
     use flexasm::kinematics::{pose_error, Ur};
     let l = board();
     let cell = Workcell::default();
-    let start = cell.kitting_poses(&l.assembly);
+    let start = cell.kitting_poses(&l.assembly, &[]);
     let fixed: Vec<bool> = l.assembly.parts.iter().map(|p| p.grounded).collect();
     let mut w = CellWorld::new(&l.assembly, &l.analysis, &cell, &start, &fixed);
     let (name, base) = cell.arm_bases[0].clone();

@@ -42,13 +42,9 @@ fn read_xml(text: &str) -> (BTreeMap<String, usize>, Vec<String>) {
 
 fn scene(path: &str, format: SceneFormat) -> String {
     let loaded = import::load_document(std::path::Path::new(path)).unwrap();
-    write_scene(
-        &loaded.assembly,
-        &loaded.analysis,
-        &Workcell::default(),
-        format,
-    )
-    .unwrap()
+    let cell = Workcell::for_assembly(&loaded.assembly);
+    let poses = cell.kitting_poses(&loaded.assembly, &[]);
+    write_scene(&loaded.assembly, &loaded.analysis, &cell, &poses, format).unwrap()
 }
 
 #[test]
@@ -93,8 +89,8 @@ fn sdf_and_urdf_hold_every_part_with_its_mesh_and_mass() {
 fn parts_without_kitting_poses_are_laid_out_apart_on_the_table() {
     let loaded = import::load_document(std::path::Path::new("fixtures/o2ac/peg_board")).unwrap();
     let a = &loaded.assembly;
-    let cell = Workcell::default();
-    let poses = cell.kitting_poses(a);
+    let cell = Workcell::for_assembly(a);
+    let poses = cell.kitting_poses(a, &[]);
     assert!(cell.off_table(a, &poses).is_empty());
     let boxes: Vec<_> = a
         .parts

@@ -119,7 +119,10 @@ impl std::fmt::Display for Failure {
 
 /// Per part of `asm`, the arm (index into the cell's arms) that grasps it first in `seq`:
 /// which kitting tray it waits in.
-pub fn pickers(asm: &crate::model::Assembly, seq: &crate::interpret::SkillSequence) -> Vec<Option<usize>> {
+pub fn pickers(
+    asm: &crate::model::Assembly,
+    seq: &crate::interpret::SkillSequence,
+) -> Vec<Option<usize>> {
     let mut out = vec![None; asm.parts.len()];
     for s in seq.skills.iter().filter(|s| s.kind == SkillKind::Grasp) {
         if let (Some(k), Some(arm)) = (

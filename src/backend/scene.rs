@@ -137,11 +137,10 @@ pub fn write_scene(
     asm: &Assembly,
     analysis: &Analysis,
     cell: &Workcell,
-    picker: &[Option<usize>],
+    poses: &[Isometry3<f64>],
     format: SceneFormat,
 ) -> Result<String> {
-    let poses = cell.kitting_poses(asm, picker);
-    let off = cell.off_table(asm, &poses);
+    let off = cell.off_table(asm, poses);
     if !off.is_empty() {
         return Err(Error::Usage(format!(
             "the kitting trays run off the {:.1} × {:.1} m table for {}: the cell has no room \

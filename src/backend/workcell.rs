@@ -27,13 +27,16 @@ pub struct Workcell {
     pub assembly_location: Isometry3<f64>,
     /// Arm bases in the world, main arm first (the thesis's left and right arm).
     pub arm_bases: Vec<(String, Isometry3<f64>)>,
+    /// Height of the fixture the grounded part is built on, metres: it lifts the assembly off
+    /// the table so that a gripper can reach its lowest parts from the side.
+    pub pedestal: f64,
     /// Per arm, its kitting tray on the table: (x range, y range) in the world, metres. Rows
     /// fill from the first x towards the second, from the first y towards the second.
     pub trays: Vec<([f64; 2], [f64; 2])>,
 }
 
 impl Default for Workcell {
-    /// A 1.6 × 1.0 m table; two arms 0.42 m left and right of the build point (0, 0.05) facing
+    /// A 1.6 × 1.0 m table; two arms 0.55 m left and right of the build point (0, 0.05) facing
     /// the front edge; each arm's tray in front of it, from the middle outwards.
     fn default() -> Self {
         let facing =
@@ -45,14 +48,18 @@ impl Default for Workcell {
             arm_bases: vec![
                 (
                     "left".into(),
-                    Isometry3::from_parts(Translation3::new(-0.42, 0.05, 0.0), facing),
+                    Isometry3::from_parts(Translation3::new(-0.55, 0.05, 0.0), facing),
                 ),
                 (
                     "right".into(),
-                    Isometry3::from_parts(Translation3::new(0.42, 0.05, 0.0), facing),
+                    Isometry3::from_parts(Translation3::new(0.55, 0.05, 0.0), facing),
                 ),
             ],
-            trays: vec![([-0.12, -0.76], [-0.17, -0.49]), ([0.12, 0.76], [-0.17, -0.49])],
+            pedestal: 0.15,
+            trays: vec![
+                ([-0.12, -0.76], [-0.17, -0.49]),
+                ([0.12, 0.76], [-0.17, -0.49]),
+            ],
         }
     }
 }
@@ -94,7 +101,7 @@ fn kitting_rotation(part: &Part) -> UnitQuaternion<f64> {
 
 impl Workcell {
     /// The default cell with the assembly centred on the build point (0, 0.05), its lowest point
-    /// on the table.
+    /// on the pedestal.
     pub fn for_assembly(asm: &Assembly) -> Workcell {
         let mut cell = Workcell::default();
         let boxes: Vec<Aabb> = asm
@@ -107,9 +114,43 @@ impl Workcell {
                 (lo.inf(&b.min), hi.sup(&b.max))
             });
             let centre = nalgebra::center(&min, &max);
-            cell.assembly_location = Isometry3::translation(-centre.x, 0.05 - centre.y, -min.z);
+            cell.assembly_location =
+                Isometry3::translation(-centre.x, 0.05 - centre.y, cell.pedestal - min.z);
         }
         cell
+    }
+
+    /// The pedestal as a box: its centre in the world and its half extents, under the grounded
+    /// parts' footprint (none if the pedestal has no height or nothing is grounded).
+    pub fn pedestal_box(&self, asm: &Assembly) -> Option<(Isometry3<f64>, [f64; 3])> {
+        if self.pedestal <= 0.0 {
+            return None;
+        }
+        let boxes: Vec<Aabb> = asm
+            .parts
+            .iter()
+            .filter(|p| p.grounded)
+            .filter_map(|p| {
+                let mut q = p.clone();
+                q.pose = self.final_pose(p);
+                crate::analyze::world_aabb(&q)
+            })
+            .collect();
+        let first = boxes.first()?;
+        let (min, max) = boxes.iter().fold((first.min, first.max), |(lo, hi), b| {
+            (lo.inf(&b.min), hi.sup(&b.max))
+        });
+        let half = [
+            (max.x - min.x) / 2.0,
+            (max.y - min.y) / 2.0,
+            self.pedestal / 2.0,
+        ];
+        let centre = Isometry3::translation(
+            (min.x + max.x) / 2.0,
+            (min.y + max.y) / 2.0,
+            self.pedestal / 2.0,
+        );
+        Some((centre, half))
     }
 
     /// Final pose of a part in the world.
@@ -123,13 +164,24 @@ impl Workcell {
     /// tray of arm `picker[k]` (the arm that grasps it first; `None` = the first arm's tray), in
     /// document order.
     pub fn kitting_poses(&self, asm: &Assembly, picker: &[Option<usize>]) -> Vec<Isometry3<f64>> {
+        self.kitting_poses_turned(asm, picker, &[])
+    }
+
+    /// [`Workcell::kitting_poses`] with the kitting orientation of part `k` given by
+    /// `turns[k]` where it is `Some` (a backend that chose each part's grasp).
+    pub fn kitting_poses_turned(
+        &self,
+        asm: &Assembly,
+        picker: &[Option<usize>],
+        turns: &[Option<UnitQuaternion<f64>>],
+    ) -> Vec<Isometry3<f64>> {
         let mut delivered_in = vec![None; asm.parts.len()];
         for r in asm.relations.iter().filter(|r| r.presatisfied) {
             if !asm.parts[r.child].grounded && r.parent != r.child {
                 delivered_in[r.child] = Some(r.parent);
             }
         }
-        let mut poses = self.tray_poses(asm, picker, &delivered_in);
+        let mut poses = self.tray_poses(asm, picker, &delivered_in, turns);
         // Parents before children: repeat until every delivered part follows its carrier.
         for _ in 0..asm.parts.len() {
             let mut changed = false;
@@ -158,13 +210,11 @@ impl Workcell {
         asm: &Assembly,
         picker: &[Option<usize>],
         delivered_in: &[Option<usize>],
+        turns: &[Option<UnitQuaternion<f64>>],
     ) -> Vec<Isometry3<f64>> {
         // Per tray: x cursor, y of the current row, depth of the current row.
-        let mut cursor: Vec<(f64, f64, f64)> = self
-            .trays
-            .iter()
-            .map(|(x, y)| (x[0], y[0], 0.0))
-            .collect();
+        let mut cursor: Vec<(f64, f64, f64)> =
+            self.trays.iter().map(|(x, y)| (x[0], y[0], 0.0)).collect();
         asm.parts
             .iter()
             .enumerate()
@@ -172,7 +222,11 @@ impl Workcell {
                 if p.grounded || delivered_in[k].is_some() {
                     return self.final_pose(p);
                 }
-                let rotation = kitting_rotation(p);
+                let rotation = turns
+                    .get(k)
+                    .copied()
+                    .flatten()
+                    .unwrap_or_else(|| kitting_rotation(p));
                 let b = turned_box(p, &rotation);
                 let size = b.max - b.min;
                 let t = picker.get(k).copied().flatten().unwrap_or(0);

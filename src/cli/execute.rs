@@ -58,7 +58,10 @@ pub struct Executed {
 
 impl BackendArgs {
     fn options(&self) -> Result<RapierOptions> {
-        for (name, v) in [("--part-noise", self.part_noise), ("--grasp-noise", self.grasp_noise)] {
+        for (name, v) in [
+            ("--part-noise", self.part_noise),
+            ("--grasp-noise", self.grasp_noise),
+        ] {
             if !(v.is_finite() && (0.0..=50.0).contains(&v)) {
                 return Err(Error::Usage(format!(
                     "{name} {v}: give a noise between 0 and 50 mm"
@@ -126,9 +129,8 @@ pub fn execute(
     let mut files = vec![file];
     if !args.no_replay {
         let file = out.join(format!("{name}.replay.json"));
-        let mut w = std::io::BufWriter::new(
-            std::fs::File::create(&file).map_err(|e| Error::io(&file, e))?,
-        );
+        let mut w =
+            std::io::BufWriter::new(std::fs::File::create(&file).map_err(|e| Error::io(&file, e))?);
         backend
             .replay()
             .write(&mut w)
@@ -168,7 +170,10 @@ pub fn render(r: &ExecutionReport) -> String {
             ]
         })
         .collect();
-    let mut out = format!("{} on the {} backend (seed {})\n", r.assembly, r.backend, r.seed);
+    let mut out = format!(
+        "{} on the {} backend (seed {})\n",
+        r.assembly, r.backend, r.seed
+    );
     out.push_str(&render_table(&header, &rows));
     let off: Vec<String> = r
         .parts

@@ -88,6 +88,9 @@ struct Done {
     file: PathBuf,
     /// The physics report as text, if the rapier backend ran.
     execution: Option<String>,
+    /// `ok`, or for a physics run that did not assemble everything `incomplete` (a skill
+    /// failed) or `not assembled` (every skill ran, some part is off its final pose).
+    status: &'static str,
 }
 
 /// import → plan → interpret (with the experts' checks) → dispatch on the symbolic backend →
@@ -136,6 +139,11 @@ fn process(kb: &KnowledgeBase, input: &Path, args: &RunArgs) -> Result<Done> {
         actions,
         skills: seq.skills.len(),
         file,
+        status: match &executed.report {
+            Some(r) if !r.complete => "incomplete",
+            Some(r) if !r.assembled => "not assembled",
+            _ => "ok",
+        },
         execution: executed.report.as_ref().map(|r| {
             let mut text = super::execute::render(r);
             for f in &executed.files {
@@ -226,7 +234,7 @@ pub fn run(kb: &KnowledgeBase, args: RunArgs) -> Result<i32> {
                 d.summary.triples.to_string(),
                 d.file.display().to_string(),
                 secs,
-                "ok".into(),
+                d.status.into(),
             ]),
             Err(e) => {
                 rows.push(vec![
@@ -259,10 +267,23 @@ pub fn run(kb: &KnowledgeBase, args: RunArgs) -> Result<i32> {
     for f in &failures {
         eprintln!("error: {f}");
     }
+    let short = outcomes
+        .iter()
+        .filter(|(_, o)| matches!(&o.result, Ok(d) if d.status != "ok"))
+        .count();
     println!(
-        "{} inputs ok, {} failed",
-        outcomes.len() - failures.len(),
-        failures.len()
+        "{} inputs ok, {} failed{}",
+        outcomes.len() - failures.len() - short,
+        failures.len(),
+        if short > 0 {
+            format!(", {short} not fully assembled in physics")
+        } else {
+            String::new()
+        }
     );
-    Ok(if failures.is_empty() { 0 } else { 1 })
+    Ok(if failures.is_empty() && short == 0 {
+        0
+    } else {
+        1
+    })
 }

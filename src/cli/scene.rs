@@ -42,8 +42,17 @@ pub fn export_scene(
     flexasm::plan::plan_assembly(kb, &graph)?;
     let (seq, _) = super::interpret_checked(kb, &graph, 2)?;
     let pickers = flexasm::backend::pickers(&loaded.assembly, &seq);
-    let cell = flexasm::backend::workcell::Workcell::for_assembly(&loaded.assembly);
-    let text = write_scene(&loaded.assembly, &loaded.analysis, &cell, &pickers, format)?;
+    let mut backend = flexasm::backend::rapier::RapierBackend::new(
+        &loaded.assembly,
+        &loaded.analysis,
+        pickers,
+        Default::default(),
+    );
+    let poses = backend
+        .kitting_scene(&seq.cell.arms)
+        .map_err(|f| Error::Usage(format!("{}: no kitting scene: {f}", input.display())))?;
+    let cell = backend.workcell().clone();
+    let text = write_scene(&loaded.assembly, &loaded.analysis, &cell, &poses, format)?;
     match output {
         Some(p) => std::fs::write(p, text).map_err(|e| Error::io(p, e))?,
         None => std::io::stdout()

@@ -112,7 +112,11 @@ fn recovery(failed: &Skill) -> Vec<Skill> {
         other: None,
         ..failed.clone()
     };
-    vec![with(SkillKind::Release), with(SkillKind::Grasp), failed.clone()]
+    vec![
+        with(SkillKind::Release),
+        with(SkillKind::Grasp),
+        failed.clone(),
+    ]
 }
 
 /// Runs `seq` on `backend`, logging every skill into the store. A backend slip (a part lost

@@ -465,7 +465,11 @@ impl World {
                 Literal::new_simple_literal(backend).into(),
             ));
             if let Some((position, angle)) = r.pose_error {
-                tx.insert(&quad(&n, fa::POSITION_ERROR, Literal::from(position).into()));
+                tx.insert(&quad(
+                    &n,
+                    fa::POSITION_ERROR,
+                    Literal::from(position).into(),
+                ));
                 tx.insert(&quad(&n, fa::ANGLE_ERROR, Literal::from(angle).into()));
             }
         }

@@ -205,7 +205,9 @@ fn self_pair(a: Owner, b: Owner) -> bool {
     match (a, b) {
         (Owner::Link(_, i), Owner::Link(_, j)) => {
             let (i, j) = (i.min(j), i.max(j));
-            j - i >= 2 && (i, j) != (0, 2) && !(i >= 4 && j >= 4)
+            // (3, 5): the wrist-2 housing sits on wrist 1's offset beside the forearm; their
+            // capsules touch in folded-wrist postures the real arm takes without contact.
+            j - i >= 2 && (i, j) != (0, 2) && (i, j) != (3, 5) && !(i >= 4 && j >= 4)
         }
         (Owner::Link(_, l), Owner::Held(..)) | (Owner::Held(..), Owner::Link(_, l)) => l < 4,
         _ => false,

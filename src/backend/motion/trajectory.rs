@@ -124,6 +124,25 @@ impl Trajectory {
     /// `scale²` (the full-speed motion slowed down in time by `1 / scale`): for slow approach
     /// and insertion moves. `scale` is clamped to [0.001, 1]; NaN counts as 0.001.
     pub fn with_scale(path: &[Joints], limits: &Limits, scale: f64) -> Trajectory {
+        Trajectory::build(path, limits, scale, STRAIGHT)
+    }
+
+    /// [`Trajectory::with_scale`] for a dense path sampled from a smooth curve (a straight
+    /// Cartesian move turned into joint space): where consecutive segments turn by less than
+    /// `bend` radians the arm does not stop; the stretch takes the slowest speed bound of its
+    /// segments, and the velocity direction jumps by at most `bend` at those corners, a small
+    /// error the joint motors' damping absorbs. Stopping at each of a hundred IK samples would
+    /// make a 5 cm approach take seconds.
+    pub fn through(path: &[Joints], limits: &Limits, scale: f64, bend: f64) -> Trajectory {
+        let bend = if bend.is_finite() {
+            bend.clamp(0.0, 0.5)
+        } else {
+            0.0
+        };
+        Trajectory::build(path, limits, scale, (1.0 - bend.cos()).max(STRAIGHT))
+    }
+
+    fn build(path: &[Joints], limits: &Limits, scale: f64, straight: f64) -> Trajectory {
         let scale = if scale.is_nan() {
             FLOOR
         } else {
@@ -149,19 +168,26 @@ impl Trajectory {
                 k += 1;
                 continue;
             };
-            // Extend the stretch over following segments in the same direction.
+            // Extend the stretch over following segments in (nearly) the same direction.
             let mut last = k + 1;
+            let mut dirs = vec![dir];
             while last + 1 < points.len() {
+                let previous = *dirs.last().expect("starts with one");
                 match unit(&points[last], &points[last + 1]) {
-                    Some(next) if 1.0 - dot(&dir, &next) < STRAIGHT => last += 1,
+                    Some(next) if 1.0 - dot(&previous, &next) < straight => {
+                        dirs.push(next);
+                        last += 1;
+                    }
                     _ => break,
                 }
             }
             let (mut speed, mut accel) = (f64::INFINITY, f64::INFINITY);
-            for (i, u) in dir.iter().map(|u| u.abs()).enumerate() {
-                if u > 0.0 {
-                    speed = speed.min(positive(limits.velocity[i]) * scale / u);
-                    accel = accel.min(positive(limits.acceleration[i]) * scale * scale / u);
+            for d in &dirs {
+                for (i, u) in d.iter().map(|u| u.abs()).enumerate() {
+                    if u > 0.0 {
+                        speed = speed.min(positive(limits.velocity[i]) * scale / u);
+                        accel = accel.min(positive(limits.acceleration[i]) * scale * scale / u);
+                    }
                 }
             }
             let length = arc[last] - arc[k];

@@ -107,13 +107,19 @@ impl CellWorld {
             )
             .density(0.0)
             .friction(1.2);
-            let collider = w.colliders.insert_with_parent(collider, body, &mut w.bodies);
+            let collider = w
+                .colliders
+                .insert_with_parent(collider, body, &mut w.bodies);
             // The joint frame: X along the finger's opening direction, at the pad centre when
             // fully open (motor position 0 = open, positive = closing).
             let frame = local
                 * UnitQuaternion::from_axis_angle(
                     &Vector3::z_axis(),
-                    if side > 0.0 { std::f64::consts::PI } else { 0.0 },
+                    if side > 0.0 {
+                        std::f64::consts::PI
+                    } else {
+                        0.0
+                    },
                 );
             let joint = GenericJointBuilder::new(JointAxesMask::LOCKED_PRISMATIC_AXES)
                 .local_frame1(to_pose(&frame))
@@ -187,8 +193,10 @@ impl CellWorld {
         let Some(part_body) = self.bodies.get(part).copied().flatten() else {
             return false;
         };
-        let (Some(a), Some(b)) = (self.world.bodies.get(flange), self.world.bodies.get(part_body))
-        else {
+        let (Some(a), Some(b)) = (
+            self.world.bodies.get(flange),
+            self.world.bodies.get(part_body),
+        ) else {
             return false;
         };
         let joint = FixedJointBuilder::new()

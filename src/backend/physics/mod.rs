@@ -120,7 +120,11 @@ fn shape(s: &Shape) -> Option<(SharedShape, Isometry3<f64>)> {
                 .map(|i| {
                     let a = (i % n) as f64 * std::f64::consts::TAU / n as f64;
                     let z = if i < n { -height / 2.0 } else { height / 2.0 };
-                    Vector::new((radius * a.cos()) as f32, (radius * a.sin()) as f32, z as f32)
+                    Vector::new(
+                        (radius * a.cos()) as f32,
+                        (radius * a.sin()) as f32,
+                        z as f32,
+                    )
                 })
                 .collect();
             SharedShape::convex_hull(&points).map(|s| (s, *pose))
@@ -207,6 +211,16 @@ impl CellWorld {
         world
             .colliders
             .insert_with_parent(top, table, &mut world.bodies);
+        if let Some((at, half)) = cell.pedestal_box(asm) {
+            let pedestal = world
+                .bodies
+                .insert(RigidBodyBuilder::fixed().pose(to_pose(&at)));
+            let c = ColliderBuilder::cuboid(half[0] as f32, half[1] as f32, half[2] as f32)
+                .friction(0.8);
+            world
+                .colliders
+                .insert_with_parent(c, pedestal, &mut world.bodies);
+        }
         let mut bodies = Vec::new();
         // Each part's dynamic shape once (a convex decomposition is costly).
         let dynamic: Vec<Option<(SharedShape, Isometry3<f64>)>> = asm
@@ -369,8 +383,8 @@ impl CellWorld {
     ) -> Option<ImpulseJointHandle> {
         let (a, b) = (self.bodies[parent]?, self.bodies[child]?);
         // A frame at the seat whose X axis is `out`, in both bodies' frames.
-        let turn = UnitQuaternion::rotation_between(&nalgebra::Vector3::x(), out)
-            .unwrap_or_else(|| {
+        let turn =
+            UnitQuaternion::rotation_between(&nalgebra::Vector3::x(), out).unwrap_or_else(|| {
                 UnitQuaternion::from_axis_angle(&nalgebra::Vector3::z_axis(), std::f64::consts::PI)
             });
         let frame1 = Isometry3::from_parts(child_in_parent.translation, turn);
@@ -390,7 +404,10 @@ impl CellWorld {
 
     /// Whether the contacts between parts `a` and `b` are filtered.
     pub fn is_filtered(&self, a: usize, b: usize) -> bool {
-        match (self.bodies.get(a).copied().flatten(), self.bodies.get(b).copied().flatten()) {
+        match (
+            self.bodies.get(a).copied().flatten(),
+            self.bodies.get(b).copied().flatten(),
+        ) {
             (Some(x), Some(y)) => self.ignored.0.contains(&IgnoredPairs::key(x, y)),
             _ => false,
         }

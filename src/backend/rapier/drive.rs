@@ -16,6 +16,9 @@ use crate::kinematics::{pose_error, Joints, Ur};
 const FLIP: f64 = 0.6;
 /// Straight moves are cut into steps of at most this length (m) and angle (rad).
 const STRAIGHT_STEP: (f64, f64) = (0.005, 0.05);
+/// Samples of a straight move whose joint directions turn by less than this (rad) are passed
+/// without stopping.
+const BEND: f64 = 0.35;
 /// Fine placement stops within this position (m) and angle (rad) error.
 const FINE: (f64, f64) = (1.5e-4, 0.1f64.to_radians());
 
@@ -42,7 +45,11 @@ impl RapierBackend<'_> {
         world.run(DT);
         let t = world.time();
         if self.replay.due(t) {
-            let poses = self.world.as_ref().map(|w| w.body_poses()).unwrap_or_default();
+            let poses = self
+                .world
+                .as_ref()
+                .map(|w| w.body_poses())
+                .unwrap_or_default();
             self.replay.push(t, &poses);
         }
         Ok(())
@@ -83,8 +90,38 @@ impl RapierBackend<'_> {
 
     /// Follows the joint path `path` (starting at the arm's command) with `arm`, at `scale` of
     /// the limits, then lets the motors settle briefly.
-    pub(super) fn follow(&mut self, arm: usize, path: &[Joints], scale: f64) -> Result<(), Failure> {
-        let trajectory = Trajectory::with_scale(path, &Limits::UR5, scale);
+    pub(super) fn follow(
+        &mut self,
+        arm: usize,
+        path: &[Joints],
+        scale: f64,
+    ) -> Result<(), Failure> {
+        self.follow_trajectory(
+            arm,
+            path,
+            Trajectory::with_scale(path, &Limits::UR5, scale),
+            scale,
+        )
+    }
+
+    /// Follows a dense path sampled from a smooth motion without stopping at its samples.
+    pub(super) fn follow_smooth(
+        &mut self,
+        arm: usize,
+        path: &[Joints],
+        scale: f64,
+    ) -> Result<(), Failure> {
+        let trajectory = Trajectory::through(path, &Limits::UR5, scale, BEND);
+        self.follow_trajectory(arm, path, trajectory, scale)
+    }
+
+    fn follow_trajectory(
+        &mut self,
+        arm: usize,
+        path: &[Joints],
+        trajectory: Trajectory,
+        scale: f64,
+    ) -> Result<(), Failure> {
         let duration = trajectory.duration();
         if std::env::var_os("FLEXASM_TRACE").is_some() {
             eprintln!(
@@ -112,8 +149,59 @@ impl RapierBackend<'_> {
     /// A joint-space move of `arm` to the configuration reaching `flange`, around obstacles
     /// when the straight joint path collides.
     pub(super) fn move_to(&mut self, arm: usize, flange: &Isometry3<f64>) -> Result<(), Failure> {
-        let q = self.ik(arm, flange, &self.arms[arm].q)?;
+        if std::env::var_os("FLEXASM_TRACE").is_some() {
+            let (p, z) = (
+                flange.translation.vector,
+                flange.rotation * nalgebra::Vector3::z(),
+            );
+            eprintln!(
+                "move_to {} flange ({:.3} {:.3} {:.3}) z ({:.2} {:.2} {:.2})",
+                self.arms[arm].name, p.x, p.y, p.z, z.x, z.y, z.z
+            );
+        }
+        let q = self.ik_free(arm, flange, &[])?;
         self.move_joints(arm, &q)
+    }
+
+    /// The collision-free configuration reaching `flange` nearest the arm's command: the
+    /// nearest branch within the half ranges if it is free, else the nearest free one of all
+    /// branches (a folded or reaching-over posture is better than none).
+    pub(super) fn ik_free(
+        &self,
+        arm: usize,
+        flange: &Isometry3<f64>,
+        ignore: &[&str],
+    ) -> Result<Joints, Failure> {
+        let preferred = self.ik(arm, flange, &self.arms[arm].q)?;
+        let scene = self.collision_scene(arm);
+        let others: Vec<Joints> = self.arms.iter().map(|a| a.q).collect();
+        let free = |q: &Joints| scene.world.check(arm, q, &others, &scene.held, ignore);
+        let first_hit = match free(&preferred) {
+            Ok(()) => return Ok(preferred),
+            Err(hit) => hit,
+        };
+        let a = &self.arms[arm];
+        let local = a.base.inverse() * flange;
+        let solutions = match Ur::UR5.inverse(&local) {
+            Ok(s) => s,
+            Err(_) => Ur::UR5.inverse_with_q6(&local, a.q[5]).unwrap_or_default(),
+        };
+        let mut candidates: Vec<(f64, Joints)> = solutions
+            .iter()
+            .filter_map(|q| Ur::UR5.limits.wrap_near(q, &a.q))
+            .map(|q| (a.selection.distance(&q, &a.q), q))
+            .collect();
+        candidates.sort_by(|x, y| x.0.total_cmp(&y.0));
+        candidates
+            .into_iter()
+            .map(|(_, q)| q)
+            .find(|q| free(q).is_ok())
+            .ok_or_else(|| {
+                Failure::Collision(format!(
+                    "{} arm: every posture reaching the pose collides ({first_hit} in the preferred one)",
+                    a.name
+                ))
+            })
     }
 
     /// A joint-space move of `arm` to `goal`.
@@ -124,7 +212,12 @@ impl RapierBackend<'_> {
     }
 
     /// The collision-checked joint path from `start` to `goal`.
-    fn plan_path(&mut self, arm: usize, start: &Joints, goal: &Joints) -> Result<Vec<Joints>, Failure> {
+    fn plan_path(
+        &mut self,
+        arm: usize,
+        start: &Joints,
+        goal: &Joints,
+    ) -> Result<Vec<Joints>, Failure> {
         let scene = self.collision_scene(arm);
         let others: Vec<Joints> = self.arms.iter().map(|a| a.q).collect();
         let options = motion::PlanOptions {
@@ -134,14 +227,22 @@ impl RapierBackend<'_> {
             },
             ..motion::PlanOptions::default()
         };
-        motion::plan(&scene.world, arm, start, goal, &others, &scene.held, &scene.ignore(), &options)
-            .map_err(|e| match e {
-                motion::PlanError::NotFound { .. } => Failure::PathNotFound(format!(
-                    "{} arm: {e}",
-                    self.arms[arm].name
-                )),
-                _ => Failure::Collision(format!("{} arm: {e}", self.arms[arm].name)),
-            })
+        motion::plan(
+            &scene.world,
+            arm,
+            start,
+            goal,
+            &others,
+            &scene.held,
+            &scene.ignore(),
+            &options,
+        )
+        .map_err(|e| match e {
+            motion::PlanError::NotFound { .. } => {
+                Failure::PathNotFound(format!("{} arm: {e}", self.arms[arm].name))
+            }
+            _ => Failure::Collision(format!("{} arm: {e}", self.arms[arm].name)),
+        })
     }
 
     /// A straight move of `arm`'s flange to `flange` with constant-rate orientation change, at
@@ -172,7 +273,7 @@ impl RapierBackend<'_> {
             }
             path.push(q);
         }
-        self.follow(arm, &path, scale)
+        self.follow_smooth(arm, &path, scale)
     }
 
     /// Moves held `part` to `target` (world) within the fine tolerance by measuring and
@@ -213,9 +314,7 @@ impl RapierBackend<'_> {
         advance: f64,
     ) -> Isometry3<f64> {
         let turn = UnitQuaternion::from_axis_angle(axis, angle);
-        let about = Translation3::from(point.coords)
-            * turn
-            * Translation3::from(-point.coords);
+        let about = Translation3::from(point.coords) * turn * Translation3::from(-point.coords);
         Translation3::from(axis.into_inner() * advance) * about * pose
     }
 }

@@ -12,6 +12,7 @@
 //! injected ([`RapierOptions`]): kitting pose noise, grasp pose noise, a forced slip.
 
 mod drive;
+mod grasps;
 pub mod report;
 mod skills;
 
@@ -106,6 +107,8 @@ pub struct RapierBackend<'a> {
     pickers: Vec<Option<usize>>,
     /// The part the last Release let go of, and its pose at that moment.
     released_at: Option<(usize, Isometry3<f64>)>,
+    /// Wall-clock seconds the last `reset` took (building the cell: convex decompositions).
+    setup_seconds: f64,
 }
 
 impl<'a> RapierBackend<'a> {
@@ -144,12 +147,18 @@ impl<'a> RapierBackend<'a> {
             replay: Replay::default(),
             pickers,
             released_at: None,
+            setup_seconds: 0.0,
         }
     }
 
     /// The cell in use.
     pub fn workcell(&self) -> &Workcell {
         &self.cell
+    }
+
+    /// Wall-clock seconds the last scene set-up took.
+    pub fn setup_seconds(&self) -> f64 {
+        self.setup_seconds
     }
 
     /// Simulated seconds so far.
@@ -211,7 +220,13 @@ impl<'a> RapierBackend<'a> {
             assembled: parts.iter().all(|p| p.within_tolerance),
             sim_seconds: sim,
             wall_seconds: wall,
+            setup_seconds: self.setup_seconds,
             real_time_factor: if wall > 0.0 { sim / wall } else { 0.0 },
+            stepping_real_time_factor: if wall > self.setup_seconds {
+                sim / (wall - self.setup_seconds)
+            } else {
+                0.0
+            },
             retries: run
                 .records
                 .iter()
@@ -228,6 +243,61 @@ impl<'a> RapierBackend<'a> {
             parts,
             findings: self.findings.clone(),
         }
+    }
+
+    /// Sets up the controllers of `arms` (bases, half ranges, home postures) and returns the
+    /// kitting scene: every part's world pose before the first skill, in the tray of the arm
+    /// that picks it, turned for the grasp that arm will use. `flexasm export --scene` writes
+    /// the same scene.
+    pub fn kitting_scene(&mut self, arms: &[String]) -> Result<Vec<Isometry3<f64>>, Failure> {
+        let asm = self.asm;
+        let build = self.cell.assembly_location.translation.vector;
+        self.arms.clear();
+        for (i, name) in arms.iter().enumerate() {
+            let Some((_, base)) = self
+                .cell
+                .arm_bases
+                .iter()
+                .find(|(n, _)| n == name)
+                .or_else(|| self.cell.arm_bases.get(i))
+            else {
+                return Err(Failure::Invalid(format!(
+                    "the cell has {} arm bases, the plan needs arm `{name}`",
+                    self.cell.arm_bases.len()
+                )));
+            };
+            // Half ranges: the shoulder faces the middle of the build point and the arm's tray.
+            let tray = self.cell.trays.get(i).map_or(build, |(x, y)| {
+                Vector3::new((x[0] + x[1]) / 2.0, (y[0] + y[1]) / 2.0, 0.0)
+            });
+            let toward = ((build - base.translation.vector).normalize()
+                + (tray - base.translation.vector).normalize())
+            .normalize();
+            let local = base.rotation.inverse() * toward;
+            let sel = Selection {
+                weights: [1.5, 1.5, 1.0, 0.6, 0.6, 0.3],
+                half_ranges: Some(HalfRanges::facing(local.y.atan2(local.x))),
+            };
+            let to_build = (build - base.translation.vector).normalize();
+            let home = Self::home(&Ur::UR5, base, &to_build, &sel);
+            self.arms.push(Arm {
+                name: name.clone(),
+                base: *base,
+                q: home,
+                home,
+                selection: sel,
+            });
+        }
+        let turns = self.kitting_turns(&self.pickers);
+        let poses = self.cell.kitting_poses_turned(asm, &self.pickers, &turns);
+        let off = self.cell.off_table(asm, &poses);
+        if !off.is_empty() {
+            return Err(Failure::Invalid(format!(
+                "the kitting trays run off the table for {}",
+                off.join(", ")
+            )));
+        }
+        Ok(poses)
     }
 
     fn part(&self, name: Option<&str>) -> Result<usize, Failure> {
@@ -314,7 +384,8 @@ impl<'a> RapierBackend<'a> {
     /// The arms' home configurations: the tool pointing down above the arm's side of the build
     /// point, elbow up.
     fn home(ur: &Ur, base: &Isometry3<f64>, toward: &Vector3<f64>, sel: &Selection) -> Joints {
-        let down = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+        let down =
+            nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
         let at = base.translation.vector + 0.25 * toward + Vector3::new(0.0, -0.2, 0.4);
         let flange = base.inverse() * Isometry3::from_parts(Translation3::from(at), down);
         let guess = [0.0, -1.6, 1.6, -1.57, -1.57, 0.0];
@@ -328,15 +399,35 @@ impl ExecutionBackend for RapierBackend<'_> {
     }
 
     fn reset(&mut self, scene: &Scene) -> Result<(), Failure> {
+        let started = std::time::Instant::now();
+        let result = self.build(scene);
+        self.setup_seconds = started.elapsed().as_secs_f64();
+        result
+    }
+
+    fn execute(&mut self, c: &Command) -> Result<Observation, Failure> {
+        let start = self.sim_time();
+        let result = self.run_skill(c);
+        let end = self.sim_time();
+        let outcome = self.outcome(c, start, end, &result);
+        let pose_error = outcome
+            .position_error_mm
+            .zip(outcome.angle_error_deg)
+            .map(|(p, a)| (p * 1e-3, a.to_radians()));
+        self.outcomes.push(outcome);
+        result?;
+        Ok(Observation {
+            pose_error,
+            ..self.observe(end - start)
+        })
+    }
+}
+
+impl RapierBackend<'_> {
+    /// Builds the cell for `scene` (what `reset` times).
+    fn build(&mut self, scene: &Scene) -> Result<(), Failure> {
         let asm = self.asm;
-        let mut poses = self.cell.kitting_poses(asm, &self.pickers);
-        let off = self.cell.off_table(asm, &poses);
-        if !off.is_empty() {
-            return Err(Failure::Invalid(format!(
-                "the kitting trays run off the table for {}",
-                off.join(", ")
-            )));
-        }
+        let mut poses = self.kitting_scene(&scene.arms)?;
         let noise = self.options.part_noise;
         if noise > 0.0 {
             // A delivered part moves with its carrier.
@@ -367,51 +458,23 @@ impl ExecutionBackend for RapierBackend<'_> {
         }
         let fixed: Vec<bool> = asm.parts.iter().map(|p| p.grounded).collect();
         let mut world = CellWorld::new(asm, self.analysis, &self.cell, &poses, &fixed);
-        let build = self.cell.assembly_location.translation.vector;
-        self.arms.clear();
-        for (i, name) in scene.arms.iter().enumerate() {
-            let Some((_, base)) = self
-                .cell
-                .arm_bases
-                .iter()
-                .find(|(n, _)| n == name)
-                .or_else(|| self.cell.arm_bases.get(i))
-            else {
-                return Err(Failure::Invalid(format!(
-                    "the cell has {} arm bases, the plan needs arm `{name}`",
-                    self.cell.arm_bases.len()
-                )));
-            };
-            // Half ranges: the shoulder faces the middle of the build point and the arm's tray.
-            let tray = self.cell.trays.get(i).map_or(build, |(x, y)| {
-                Vector3::new((x[0] + x[1]) / 2.0, (y[0] + y[1]) / 2.0, 0.0)
-            });
-            let toward = ((build - base.translation.vector).normalize()
-                + (tray - base.translation.vector).normalize())
-            .normalize();
-            let local = base.rotation.inverse() * toward;
-            let sel = Selection {
-                weights: [1.5, 1.5, 1.0, 0.6, 0.6, 0.3],
-                half_ranges: Some(HalfRanges::facing(local.y.atan2(local.x))),
-            };
-            let to_build = (build - base.translation.vector).normalize();
-            let home = Self::home(&Ur::UR5, base, &to_build, &sel);
-            let index = world.add_arm(name, *base, home);
+        for i in 0..self.arms.len() {
+            let (name, base, home) = (
+                self.arms[i].name.clone(),
+                self.arms[i].base,
+                self.arms[i].home,
+            );
+            let index = world.add_arm(&name, base, home);
             world.add_gripper(index, self.options.gripper);
-            self.arms.push(Arm {
-                name: name.clone(),
-                base: *base,
-                q: home,
-                home,
-                selection: sel,
-            });
         }
         self.links.clear();
         self.inserted.clear();
         self.loosened.clear();
         for (c, p) in &scene.attached {
             let (Some(&c), Some(&p)) = (self.names.get(c), self.names.get(p)) else {
-                return Err(Failure::Invalid(format!("no part `{c}` or `{p}` in the cell")));
+                return Err(Failure::Invalid(format!(
+                    "no part `{c}` or `{p}` in the cell"
+                )));
             };
             if let Some(j) = world.attach(p, c) {
                 self.links.insert(c, (p, j));
@@ -454,22 +517,5 @@ impl ExecutionBackend for RapierBackend<'_> {
             ));
         }
         Ok(())
-    }
-
-    fn execute(&mut self, c: &Command) -> Result<Observation, Failure> {
-        let start = self.sim_time();
-        let result = self.run_skill(c);
-        let end = self.sim_time();
-        let outcome = self.outcome(c, start, end, &result);
-        let pose_error = outcome
-            .position_error_mm
-            .zip(outcome.angle_error_deg)
-            .map(|(p, a)| (p * 1e-3, a.to_radians()));
-        self.outcomes.push(outcome);
-        result?;
-        Ok(Observation {
-            pose_error,
-            ..self.observe(end - start)
-        })
     }
 }

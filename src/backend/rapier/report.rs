@@ -148,8 +148,12 @@ pub struct ExecutionReport {
     pub sim_seconds: f64,
     /// Wall-clock seconds of the execution (setting up the scene included).
     pub wall_seconds: f64,
-    /// Simulated seconds per wall-clock second.
+    /// Wall-clock seconds of building the cell (convex decompositions, the kitting scene).
+    pub setup_seconds: f64,
+    /// Simulated seconds per wall-clock second, set-up included.
     pub real_time_factor: f64,
+    /// Simulated seconds per wall-clock second of the skills alone (set-up excluded).
+    pub stepping_real_time_factor: f64,
     /// Slips recovered from by re-planning.
     pub retries: usize,
     /// Skills the dispatcher skipped, with the reason (e.g. a multi-contact belt).

@@ -14,7 +14,7 @@ use crate::kinematics::poses::{self, PartFrames};
 use crate::kinematics::{pose_error, Ur};
 
 /// Margin of the pre-contact poses around the bounding boxes, metres.
-const MARGIN: f64 = 0.03;
+pub(super) const MARGIN: f64 = 0.03;
 /// Speed (fraction of the limits) of moves in contact or close to it.
 const SLOW: f64 = 0.15;
 /// A held part moving more than this in the hand counts as a slip, metres.
@@ -61,8 +61,10 @@ impl RapierBackend<'_> {
             ),
             (
                 Isometry3::translation(0.0, 0.0, spec.tcp - spec.pad[2] / 2.0),
+                // The pads at a 70 mm opening: the planner's gripper, between the fully open one
+                // (which would make every grasp next to a table collide) and a closed one.
                 SharedShape::cuboid(
-                    (spec.stroke / 2.0 + spec.pad[0]) as f32,
+                    (0.035 + spec.pad[0]) as f32,
                     (spec.pad[1] / 2.0) as f32,
                     (spec.pad[2] / 2.0) as f32,
                 ),
@@ -85,6 +87,13 @@ impl RapierBackend<'_> {
                 (self.cell.table_thickness / 2.0) as f32,
             ),
         }];
+        if let Some((at, half)) = self.cell.pedestal_box(self.asm) {
+            obstacles.push(Obstacle {
+                label: "pedestal".into(),
+                pose: at,
+                shape: SharedShape::cuboid(half[0] as f32, half[1] as f32, half[2] as f32),
+            });
+        }
         let mut held = Vec::new();
         let Some(w) = &self.world else {
             return CollisionScene {
@@ -96,9 +105,8 @@ impl RapierBackend<'_> {
                 held,
             };
         };
-        let carriers: Vec<Option<usize>> = (0..self.asm.parts.len())
-            .map(|k| self.carrier(k))
-            .collect();
+        let carriers: Vec<Option<usize>> =
+            (0..self.asm.parts.len()).map(|k| self.carrier(k)).collect();
         for (k, p) in self.asm.parts.iter().enumerate() {
             let (Some((local, shape)), Some(pose)) = (box_shape(p), w.pose(k)) else {
                 continue;
@@ -252,31 +260,11 @@ impl RapierBackend<'_> {
             .and_then(|w| w.pose(parent))
             .unwrap_or_else(Isometry3::identity);
         match self.relation(child, parent) {
-            Some(r) => Unit::new_normalize(pose.rotation * self.analysis.relations[r].insertion_axis.into_inner()),
+            Some(r) => Unit::new_normalize(
+                pose.rotation * self.analysis.relations[r].insertion_axis.into_inner(),
+            ),
             None => -Vector3::z_axis(),
         }
-    }
-
-    /// The grasp of part `k` at pose `pose` whose approach comes most from above: the
-    /// preferred grasp if it approaches within 60° of straight down, else the best alternative.
-    fn grasp_frames(&self, k: usize, pose: &Isometry3<f64>) -> PartFrames {
-        let p = &self.asm.parts[k];
-        let g = &self.analysis.parts[k];
-        let frames = PartFrames::new(p, g);
-        let downness = |grasp: &Isometry3<f64>| {
-            // The gripper comes from the grasp's +Z: its approach direction is −Z.
-            let approach = pose.rotation * grasp.rotation * -Vector3::z();
-            approach.dot(&-Vector3::z())
-        };
-        if downness(&g.grasp_about_com) >= 0.5 {
-            return frames;
-        }
-        g.alternative_grasps_about_com
-            .iter()
-            .copied()
-            .max_by(|a, b| downness(a).total_cmp(&downness(b)))
-            .filter(|a| downness(a) > downness(&g.grasp_about_com))
-            .map_or(frames, |a| frames.with_grasp(a))
     }
 
     /// Grasp: open, go to the pre-contact pose, approach, close until both pads touch, hold;
@@ -287,7 +275,7 @@ impl RapierBackend<'_> {
             .world()?
             .pose(k)
             .ok_or_else(|| Failure::Invalid(format!("{name} has no geometry to grasp")))?;
-        let mut frames = self.grasp_frames(k, &pose);
+        let mut frames = self.choose_grasp(arm, k, &pose);
         let noise = self.options.grasp_noise;
         if noise > 0.0 {
             let (dx, dy) = (
@@ -328,7 +316,9 @@ impl RapierBackend<'_> {
             // Holding a part in place (to screw against it, to shift it): do not lift.
             return Ok(());
         }
-        let in_hand = self.flange_measured(arm).inverse() * pose;
+        // The grasp as it is now: closing the pads centres the part between them.
+        let now = self.world()?.pose(k).unwrap_or(pose);
+        let in_hand = self.flange_measured(arm).inverse() * now;
         let lift = Translation3::new(0.0, 0.0, 0.01) * self.flange_commanded(arm);
         self.move_straight(arm, &lift, SLOW)?;
         if self.options.forced_slip == Some(self.grasps) {
@@ -343,7 +333,12 @@ impl RapierBackend<'_> {
     }
 
     /// Fails with a slip if arm `arm` no longer holds `k` where it held it.
-    fn check_in_hand(&mut self, arm: usize, k: usize, in_hand: &Isometry3<f64>) -> Result<(), Failure> {
+    fn check_in_hand(
+        &mut self,
+        arm: usize,
+        k: usize,
+        in_hand: &Isometry3<f64>,
+    ) -> Result<(), Failure> {
         let name = self.asm.parts[k].name.clone();
         let held = self.world()?.held(arm) == Some(k);
         let seen = self.world()?.pose(k).unwrap_or_else(Isometry3::identity);
@@ -381,7 +376,8 @@ impl RapierBackend<'_> {
         let in_hand = self.flange_measured(arm).inverse() * seen;
         let flange = target * in_hand.inverse();
         match self.move_to(arm, &flange) {
-            Err(Failure::Unreachable(_)) => Ok(()),
+            // No standby pose: the part waits where the grasp lifted it.
+            Err(Failure::Unreachable(_)) | Err(Failure::Collision(_)) => Ok(()),
             other => other,
         }
     }
@@ -389,7 +385,13 @@ impl RapierBackend<'_> {
     /// Insert, Screw and Shift: bring held `k` to the pre-contact pose on `onto`, along the
     /// insertion axis into place (turning the last pitch for a screw), measure and correct, and
     /// secure or seat it as its relation says.
-    fn insert(&mut self, arm: usize, k: usize, onto: usize, kind: SkillKind) -> Result<(), Failure> {
+    fn insert(
+        &mut self,
+        arm: usize,
+        k: usize,
+        onto: usize,
+        kind: SkillKind,
+    ) -> Result<(), Failure> {
         let target = self
             .target(k, onto)
             .ok_or_else(|| Failure::Invalid("a part without geometry".into()))?;
@@ -416,11 +418,12 @@ impl RapierBackend<'_> {
             let mut path = vec![self.arms[arm].q];
             for step in 1..=TURN_STEPS {
                 let s = step as f64 / TURN_STEPS as f64;
-                let pose = Self::screwed(&begin, &point, &axis, s * std::f64::consts::TAU, s * pitch);
+                let pose =
+                    Self::screwed(&begin, &point, &axis, s * std::f64::consts::TAU, s * pitch);
                 let last = *path.last().expect("starts with the command");
                 path.push(self.ik(arm, &pose, &last)?);
             }
-            self.follow(arm, &path, SLOW)?;
+            self.follow_smooth(arm, &path, SLOW)?;
         } else {
             self.move_straight(arm, &flange_for(&target), SLOW)?;
         }
@@ -446,14 +449,11 @@ impl RapierBackend<'_> {
     fn secure(&mut self, k: usize, onto: usize, screwed: bool) -> Result<(), Failure> {
         let relative = self.relative(k, onto);
         let r = self.relation(k, onto).map(|r| &self.asm.relations[r]);
-        let fixed = screwed
-            || r.is_some_and(|r| r.presatisfied)
-            || self.world()?.is_press_fit(onto, k);
-        let out = Unit::new_normalize(
-            -self
-                .relation(k, onto)
-                .map_or(-Vector3::z(), |r| self.analysis.relations[r].insertion_axis.into_inner()),
-        );
+        let fixed =
+            screwed || r.is_some_and(|r| r.presatisfied) || self.world()?.is_press_fit(onto, k);
+        let out = Unit::new_normalize(-self.relation(k, onto).map_or(-Vector3::z(), |r| {
+            self.analysis.relations[r].insertion_axis.into_inner()
+        }));
         let world = self.world()?;
         let joint = if fixed {
             world.attach_at(onto, k, &relative)
@@ -478,8 +478,14 @@ impl RapierBackend<'_> {
         };
         let parent = PartFrames::new(&self.asm.parts[onto], &self.analysis.parts[onto]);
         let child = PartFrames::new(&self.asm.parts[k], &self.analysis.parts[k]);
-        poses::insert_approach(&parent_pose, &parent, &self.analysis.relations[r], &child, MARGIN)
-            .map_or(0.08, |a| a.distance.min(0.25))
+        poses::insert_approach(
+            &parent_pose,
+            &parent,
+            &self.analysis.relations[r],
+            &child,
+            MARGIN,
+        )
+        .map_or(0.08, |a| a.distance.min(0.25))
     }
 
     /// Unscrew: release the screw's joint and turn it back one turn, rising one pitch; it stays
@@ -489,17 +495,29 @@ impl RapierBackend<'_> {
             self.world()?.detach(joint);
         }
         let axis = self.insertion_axis(k, onto);
-        let point = Point3::from(self.world()?.pose(k).unwrap_or_else(Isometry3::identity).translation.vector);
+        let point = Point3::from(
+            self.world()?
+                .pose(k)
+                .unwrap_or_else(Isometry3::identity)
+                .translation
+                .vector,
+        );
         let begin = self.flange_commanded(arm);
         let pitch = self.options.pitch;
         let mut path = vec![self.arms[arm].q];
         for step in 1..=TURN_STEPS {
             let s = step as f64 / TURN_STEPS as f64;
-            let pose = Self::screwed(&begin, &point, &axis, -s * std::f64::consts::TAU, -s * pitch);
+            let pose = Self::screwed(
+                &begin,
+                &point,
+                &axis,
+                -s * std::f64::consts::TAU,
+                -s * pitch,
+            );
             let last = *path.last().expect("starts with the command");
             path.push(self.ik(arm, &pose, &last)?);
         }
-        self.follow(arm, &path, SLOW)?;
+        self.follow_smooth(arm, &path, SLOW)?;
         self.loosened.insert(k);
         Ok(())
     }
@@ -521,7 +539,11 @@ impl RapierBackend<'_> {
                     self.asm.parts[k].name,
                     moved * 1e3,
                     self.arms[arm].name,
-                    if self.links.contains_key(&k) { "" } else { " (nothing secures it)" }
+                    if self.links.contains_key(&k) {
+                        ""
+                    } else {
+                        " (nothing secures it)"
+                    }
                 ));
             }
         }

@@ -1,0 +1,101 @@
+//! The rapier backend's speed, `cargo bench --bench execution`: the real-time factor
+//! (simulated seconds per wall-clock second) of the BDU, the WRS 2020 unit and the switch run
+//! in physics as far as they get, one thread, with the set-up (convex decompositions) apart.
+//! `cargo bench --bench execution -- faults` instead runs the fault-injection experiment: 20
+//! seeded BDU runs with ±2 mm kitting pose noise and one forced slip each, counting the runs
+//! that complete.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use flexasm::backend::rapier::{ExecutionReport, RapierBackend, RapierOptions};
+use flexasm::dispatch::dispatch;
+use flexasm::import;
+use flexasm::interpret::Cell;
+use flexasm::KnowledgeBase;
+
+fn run(path: &Path, options: RapierOptions) -> ExecutionReport {
+    let kb = KnowledgeBase::new().expect("an in-memory store");
+    let loaded = import::load_document(path).expect("a valid fixture");
+    let summary = kb
+        .insert_assembly(&loaded.assembly, &loaded.analysis, false)
+        .expect("imports");
+    let graph = kb.resolve_assembly(&summary.graph).expect("stored");
+    flexasm::plan::plan_assembly(&kb, &graph).expect("plans");
+    let (seq, _) = flexasm::interpret::interpret_checked(&kb, &graph, &Cell::with_arms(2))
+        .expect("interprets");
+    let pickers = flexasm::backend::pickers(&loaded.assembly, &seq);
+    let mut backend = RapierBackend::new(&loaded.assembly, &loaded.analysis, pickers, options);
+    let start = Instant::now();
+    let report = dispatch(&kb, &graph, &seq, &mut backend).expect("dispatches");
+    backend.report(&report, start.elapsed().as_secs_f64())
+}
+
+fn o2ac_dir() -> PathBuf {
+    std::env::var_os("FLEXASM_O2AC_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/o2ac"))
+}
+
+fn main() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    if std::env::args().any(|a| a == "faults") {
+        let mut complete = 0;
+        for seed in 1..=20u64 {
+            let r = run(
+                &root.join("fixtures/thesis/bdu.json"),
+                RapierOptions {
+                    seed,
+                    part_noise: 2e-3,
+                    // One slip per run, on a grasp chosen by the seed among the first ten.
+                    forced_slip: Some(1 + (seed as usize * 7) % 10),
+                    frame_rate: 0.0,
+                    ..RapierOptions::default()
+                },
+            );
+            let done = r.complete && r.assembled;
+            complete += usize::from(done);
+            println!(
+                "seed {seed:2}: {} ({} of {} skills ok, {} retries){}",
+                if done { "complete" } else { "incomplete" },
+                r.skills.iter().filter(|s| s.outcome == "ok").count(),
+                r.skills.len(),
+                r.retries,
+                r.stop
+                    .map(|s| format!(": {}", s.lines().next().unwrap_or("")))
+                    .unwrap_or_default()
+            );
+        }
+        println!("BDU fault injection: {complete} of 20 seeded runs complete");
+        return;
+    }
+    let mut inputs = vec![
+        ("switch", root.join("fixtures/thesis/switch.json")),
+        ("bdu", root.join("fixtures/thesis/bdu.json")),
+    ];
+    let wrs = root.join("fixtures/o2ac/wrs2020.yaml");
+    if o2ac_dir().join("wrs_assembly_2020").is_dir() {
+        inputs.push(("wrs2020", wrs));
+    }
+    for (name, path) in inputs {
+        let r = run(
+            &path,
+            RapierOptions {
+                frame_rate: 0.0,
+                ..RapierOptions::default()
+            },
+        );
+        println!(
+            "{name}: {:.1} s simulated, {:.2} s wall ({:.2} s set-up): real-time factor {:.1} \
+             ({:.1} without set-up); {} of {} skills ok{}",
+            r.sim_seconds,
+            r.wall_seconds,
+            r.setup_seconds,
+            r.real_time_factor,
+            r.stepping_real_time_factor,
+            r.skills.iter().filter(|s| s.outcome == "ok").count(),
+            r.skills.len(),
+            if r.complete { "" } else { ", stopped early" }
+        );
+    }
+}

@@ -1,0 +1,219 @@
+//! The rapier dual-arm backend: short physics runs of each fixture's first skills through the
+//! dispatcher (arms on joint motors, grasps that hold only when both pads touch), a measured
+//! insertion, a forced slip recovered by grasping again, the execution log in the store, and
+//! the CLI's refusals. The whole-assembly runs are what `flexasm run --backend rapier` and the
+//! `execution` benchmark do (docs/execution.md records how far each fixture gets).
+
+use std::path::{Path, PathBuf};
+use std::process::Command as Process;
+
+use flexasm::backend::rapier::{RapierBackend, RapierOptions};
+use flexasm::dispatch::{dispatch, Report};
+use flexasm::import::{self, LoadedDocument};
+use flexasm::interpret::{Cell, SkillSequence};
+use flexasm::KnowledgeBase;
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures")
+        .join(name)
+}
+
+/// Imports, plans and interprets `name`; keeps the first `skills` skills.
+fn prepared(
+    name: &str,
+    skills: usize,
+) -> (
+    KnowledgeBase,
+    oxigraph::model::NamedNode,
+    LoadedDocument,
+    SkillSequence,
+) {
+    let kb = KnowledgeBase::new().unwrap();
+    let path = fixture(name);
+    let loaded = import::load_document(&path).unwrap();
+    let summary = kb
+        .insert_assembly(&loaded.assembly, &loaded.analysis, false)
+        .unwrap();
+    let graph = kb.resolve_assembly(&summary.graph).unwrap();
+    flexasm::plan::plan_assembly(&kb, &graph).unwrap();
+    let (mut seq, _) =
+        flexasm::interpret::interpret_checked(&kb, &graph, &Cell::with_arms(2)).unwrap();
+    seq.skills.truncate(skills);
+    (kb, graph, loaded, seq)
+}
+
+/// Runs the first `skills` skills of `name` in physics.
+fn run(name: &str, skills: usize, options: RapierOptions) -> (Report, Vec<String>, f64) {
+    let (kb, graph, loaded, seq) = prepared(name, skills);
+    let pickers = flexasm::backend::pickers(&loaded.assembly, &seq);
+    let mut backend = RapierBackend::new(&loaded.assembly, &loaded.analysis, pickers, options);
+    let report = dispatch(&kb, &graph, &seq, &mut backend).unwrap();
+    let outcomes = backend.outcomes.iter().map(|o| o.outcome.clone()).collect();
+    (report, outcomes, backend.sim_time())
+}
+
+#[test]
+fn each_fixture_s_first_grasp_holds_its_part_in_physics() {
+    for name in [
+        "thesis/switch.json",
+        "thesis/blockworld.json",
+        "thesis/perfume.json",
+        "thesis/bdu.json",
+        "o2ac/peg_board",
+    ] {
+        let (kb, graph, loaded, seq) = prepared(name, 1);
+        let pickers = flexasm::backend::pickers(&loaded.assembly, &seq);
+        let mut backend = RapierBackend::new(
+            &loaded.assembly,
+            &loaded.analysis,
+            pickers,
+            Default::default(),
+        );
+        let report = dispatch(&kb, &graph, &seq, &mut backend).unwrap();
+        assert!(report.stop.is_none(), "{name}: {:?}", report.stop);
+        let first = &backend.outcomes[0];
+        assert_eq!(first.kind, "Grasp");
+        assert_eq!(first.outcome, "ok", "{name}");
+        assert_eq!(
+            first.pad_contacts,
+            Some([true, true]),
+            "{name}: both pads touch"
+        );
+        // The motors, not teleporting, moved the arm: the grasp took simulated seconds, and
+        // the flange follows its command within a few millimetres.
+        assert!(first.end - first.start > 2.0, "{name}: {first:?}");
+        assert!(first.tracking_error_mm < 5.0, "{name}: {first:?}");
+    }
+}
+
+#[test]
+fn an_insertion_lands_within_a_millimetre_and_a_degree() {
+    let (report, outcomes, _) = run("thesis/switch.json", 2, RapierOptions::default());
+    assert!(report.stop.is_none(), "{:?} {outcomes:?}", report.stop);
+    let insert = &report.records[1];
+    assert_eq!(insert.kind.name(), "Insert");
+    let (position, angle) = insert
+        .pose_error
+        .expect("the backend measures the insertion");
+    assert!(position < 1e-3, "{position} m");
+    assert!(angle < 1f64.to_radians(), "{angle} rad");
+}
+
+#[test]
+fn a_forced_slip_is_recovered_by_grasping_again() {
+    let options = RapierOptions {
+        forced_slip: Some(1),
+        ..RapierOptions::default()
+    };
+    let (report, outcomes, _) = run("thesis/switch.json", 2, options);
+    assert!(report.stop.is_none(), "{:?}", report.stop);
+    assert!(outcomes[0].starts_with("slip"), "{outcomes:?}");
+    assert_eq!(&outcomes[1..], ["ok", "ok"], "grasped again, then inserted");
+    assert_eq!(report.records.len(), 3);
+}
+
+#[test]
+fn kitting_noise_moves_parts_and_the_grasp_follows_them() {
+    let options = RapierOptions {
+        part_noise: 2e-3,
+        seed: 7,
+        ..RapierOptions::default()
+    };
+    let (report, outcomes, _) = run("thesis/switch.json", 2, options);
+    assert!(report.stop.is_none(), "{:?} {outcomes:?}", report.stop);
+    let (position, _) = report.records[1].pose_error.unwrap();
+    assert!(position < 1e-3, "{position} m");
+}
+
+#[test]
+fn the_execution_log_with_pose_errors_reaches_the_store() {
+    let (kb, graph, loaded, seq) = prepared("thesis/switch.json", 2);
+    let pickers = flexasm::backend::pickers(&loaded.assembly, &seq);
+    let mut backend = RapierBackend::new(
+        &loaded.assembly,
+        &loaded.analysis,
+        pickers,
+        Default::default(),
+    );
+    dispatch(&kb, &graph, &seq, &mut backend).unwrap();
+    let q = "PREFIX fa: <https://flexasm.org/ontology/assembly_base#>
+        SELECT ?e ?b WHERE { ?r a fa:ExecutionRecord ; fa:backendName ?b ; fa:positionError ?e }";
+    let oxigraph::sparql::QueryResults::Solutions(rows) = kb.query_graph(q, &graph).unwrap() else {
+        panic!("a SELECT query");
+    };
+    let rows: Vec<_> = rows.map(|r| r.unwrap()).collect();
+    assert_eq!(rows.len(), 1, "the insertion's error: {rows:?}");
+    let backend_name = match rows[0].get("b") {
+        Some(oxigraph::model::Term::Literal(l)) => l.value().to_string(),
+        other => panic!("{other:?}"),
+    };
+    assert_eq!(backend_name, "rapier");
+    let replay = backend.replay();
+    assert!(replay.frames.len() > 100, "{} frames", replay.frames.len());
+    assert!(replay
+        .frames
+        .iter()
+        .all(|f| f.poses.len() == replay.bodies.len()));
+}
+
+#[test]
+fn unreachable_layouts_are_reported_not_hidden() {
+    // The clutch's 190 mm end piece does not fit the left arm's tray: the scene is refused with
+    // the part's name.
+    let (kb, graph, loaded, seq) = prepared("thesis/clutch_outer.json", 1);
+    let pickers = flexasm::backend::pickers(&loaded.assembly, &seq);
+    let mut backend = RapierBackend::new(
+        &loaded.assembly,
+        &loaded.analysis,
+        pickers,
+        Default::default(),
+    );
+    let err = dispatch(&kb, &graph, &seq, &mut backend)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("End Piece:1"), "{err}");
+}
+
+fn flexasm(args: &[&str]) -> (bool, String) {
+    let out = Process::new(env!("CARGO_BIN_EXE_flexasm"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stderr).to_string(),
+    )
+}
+
+#[test]
+fn the_cli_refuses_bad_backend_options_with_the_fix() {
+    let dir = std::env::temp_dir().join(format!("flexasm-rapier-cli-{}", std::process::id()));
+    let out = dir.to_str().unwrap();
+    let switch = fixture("thesis/switch.json");
+    let switch = switch.to_str().unwrap();
+    let (ok, err) = flexasm(&[
+        "run",
+        switch,
+        "--backend",
+        "rapier",
+        "--slip",
+        "0",
+        "-o",
+        out,
+    ]);
+    assert!(!ok && err.contains("--slip 1 is the first grasp"), "{err}");
+    let (ok, err) = flexasm(&[
+        "run",
+        switch,
+        "--backend",
+        "rapier",
+        "--part-noise=-1",
+        "-o",
+        out,
+    ]);
+    assert!(!ok && err.contains("between 0 and 50 mm"), "{err}");
+    let (ok, err) = flexasm(&["run", switch, "--backend", "newton", "-o", out]);
+    assert!(!ok && err.contains("rapier"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
