@@ -158,21 +158,25 @@ fn the_execution_log_with_pose_errors_reaches_the_store() {
 }
 
 #[test]
-fn unreachable_layouts_are_reported_not_hidden() {
-    // The clutch's 190 mm end piece does not fit the left arm's tray: the scene is refused with
-    // the part's name.
-    let (kb, graph, loaded, seq) = prepared("thesis/clutch_outer.json", 1);
+fn a_cell_too_small_for_the_kitting_scene_is_refused_with_the_parts_named() {
+    let (kb, graph, loaded, seq) = prepared("thesis/switch.json", 1);
     let pickers = flexasm::backend::pickers(&loaded.assembly, &seq);
-    let mut backend = RapierBackend::new(
-        &loaded.assembly,
-        &loaded.analysis,
-        pickers,
-        Default::default(),
-    );
+    let cell = flexasm::backend::workcell::Workcell {
+        table: [0.3, 0.3],
+        ..flexasm::backend::workcell::Workcell::for_assembly(&loaded.assembly)
+    };
+    let options = RapierOptions {
+        workcell: Some(cell),
+        ..RapierOptions::default()
+    };
+    let mut backend = RapierBackend::new(&loaded.assembly, &loaded.analysis, pickers, options);
     let err = dispatch(&kb, &graph, &seq, &mut backend)
         .unwrap_err()
         .to_string();
-    assert!(err.contains("End Piece:1"), "{err}");
+    assert!(
+        err.contains("run off the table") && err.contains("Pin:1"),
+        "{err}"
+    );
 }
 
 fn flexasm(args: &[&str]) -> (bool, String) {

@@ -103,8 +103,19 @@ fn parts_without_kitting_poses_are_laid_out_apart_on_the_table() {
         })
         .collect();
     for (i, b) in boxes.iter().enumerate() {
-        // Resting on the table top (z = 0), none overlapping another.
-        assert!(b.min.z.abs() < 1e-9, "{}: {:?}", a.parts[i].name, b.min);
+        // Resting on the table top (z = 0), the grounded part on the pedestal, none
+        // overlapping another.
+        let floor = if a.parts[i].grounded {
+            cell.pedestal
+        } else {
+            0.0
+        };
+        assert!(
+            (b.min.z - floor).abs() < 1e-9,
+            "{}: {:?}",
+            a.parts[i].name,
+            b.min
+        );
         for c in &boxes[i + 1..] {
             let apart = (0..2).any(|k| b.max[k] <= c.min[k] || c.max[k] <= b.min[k]);
             assert!(apart, "kitting boxes overlap");

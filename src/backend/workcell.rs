@@ -44,7 +44,7 @@ impl Default for Workcell {
         Workcell {
             table: [1.6, 1.0],
             table_thickness: 0.05,
-            assembly_location: Isometry3::translation(-0.1, -0.05, 0.0),
+            assembly_location: Isometry3::translation(-0.1, -0.05, 0.15),
             arm_bases: vec![
                 (
                     "left".into(),
@@ -229,16 +229,33 @@ impl Workcell {
                     .unwrap_or_else(|| kitting_rotation(p));
                 let b = turned_box(p, &rotation);
                 let size = b.max - b.min;
-                let t = picker.get(k).copied().flatten().unwrap_or(0);
-                let Some(((xr, yr), c)) = self.trays.get(t).zip(cursor.get_mut(t)) else {
+                // The picker's tray, else (full, or no picker) the first with room.
+                let first = picker.get(k).copied().flatten().unwrap_or(0);
+                let order =
+                    std::iter::once(first).chain((0..self.trays.len()).filter(|&t| t != first));
+                let mut chosen = None;
+                for t in order {
+                    let Some(((xr, yr), c)) = self.trays.get(t).zip(cursor.get(t)) else {
+                        continue;
+                    };
+                    let (sx, sy) = ((xr[1] - xr[0]).signum(), (yr[1] - yr[0]).signum());
+                    let mut c = *c;
+                    if (c.0 + sx * size.x - xr[1]) * sx > 0.0 && c.0 != xr[0] {
+                        c = (xr[0], c.1 + sy * (c.2 + KITTING_GAP), 0.0);
+                    }
+                    if (c.1 + sy * size.y - yr[1]) * sy <= 0.0 {
+                        chosen = Some((t, c));
+                        break;
+                    }
+                    chosen.get_or_insert((t, c));
+                }
+                let Some((t, start)) = chosen else {
                     return self.final_pose(p);
                 };
+                let (xr, yr) = self.trays[t];
                 let (sx, sy) = ((xr[1] - xr[0]).signum(), (yr[1] - yr[0]).signum());
-                if (c.0 + sx * size.x - xr[1]) * sx > 0.0 && c.0 != xr[0] {
-                    c.0 = xr[0];
-                    c.1 += sy * (c.2 + KITTING_GAP);
-                    c.2 = 0.0;
-                }
+                let c = &mut cursor[t];
+                *c = start;
                 c.2 = f64::max(c.2, size.y);
                 // The turned box spans [c.0, c.0 + sx·size.x] × [c.1, c.1 + sy·size.y].
                 let (x0, y0) = (c.0.min(c.0 + sx * size.x), c.1.min(c.1 + sy * size.y));
