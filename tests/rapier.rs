@@ -89,7 +89,7 @@ fn each_fixture_s_first_grasp_holds_its_part_in_physics() {
 
 #[test]
 fn an_insertion_lands_within_a_millimetre_and_a_degree() {
-    let (report, outcomes, _) = run("thesis/switch.json", 2, RapierOptions::default());
+    let (report, outcomes, _) = run("thesis/blockworld.json", 2, RapierOptions::default());
     assert!(report.stop.is_none(), "{:?} {outcomes:?}", report.stop);
     let insert = &report.records[1];
     assert_eq!(insert.kind.name(), "Insert");
@@ -106,7 +106,7 @@ fn a_forced_slip_is_recovered_by_grasping_again() {
         forced_slip: Some(1),
         ..RapierOptions::default()
     };
-    let (report, outcomes, _) = run("thesis/switch.json", 2, options);
+    let (report, outcomes, _) = run("thesis/blockworld.json", 2, options);
     assert!(report.stop.is_none(), "{:?}", report.stop);
     assert!(outcomes[0].starts_with("slip"), "{outcomes:?}");
     assert_eq!(&outcomes[1..], ["ok", "ok"], "grasped again, then inserted");
@@ -120,7 +120,7 @@ fn kitting_noise_moves_parts_and_the_grasp_follows_them() {
         seed: 7,
         ..RapierOptions::default()
     };
-    let (report, outcomes, _) = run("thesis/switch.json", 2, options);
+    let (report, outcomes, _) = run("thesis/blockworld.json", 2, options);
     assert!(report.stop.is_none(), "{:?} {outcomes:?}", report.stop);
     let (position, _) = report.records[1].pose_error.unwrap();
     assert!(position < 1e-3, "{position} m");
@@ -128,7 +128,7 @@ fn kitting_noise_moves_parts_and_the_grasp_follows_them() {
 
 #[test]
 fn the_execution_log_with_pose_errors_reaches_the_store() {
-    let (kb, graph, loaded, seq) = prepared("thesis/switch.json", 2);
+    let (kb, graph, loaded, seq) = prepared("thesis/blockworld.json", 2);
     let pickers = flexasm::backend::pickers(&loaded.assembly, &seq);
     let mut backend = RapierBackend::new(
         &loaded.assembly,

@@ -172,8 +172,19 @@ impl RapierBackend<'_> {
         flange: &Isometry3<f64>,
         ignore: &[&str],
     ) -> Result<Joints, Failure> {
+        self.ik_free_opening(arm, flange, ignore, None)
+    }
+
+    /// [`Self::ik_free`] with `arm`'s gripper at `opening` (m) instead of its current one.
+    pub(super) fn ik_free_opening(
+        &self,
+        arm: usize,
+        flange: &Isometry3<f64>,
+        ignore: &[&str],
+        opening: Option<f64>,
+    ) -> Result<Joints, Failure> {
         let preferred = self.ik(arm, flange, &self.arms[arm].q)?;
-        let scene = self.collision_scene(arm);
+        let scene = self.collision_scene(arm, opening);
         let others: Vec<Joints> = self.arms.iter().map(|a| a.q).collect();
         let free = |q: &Joints| scene.world.check(arm, q, &others, &scene.held, ignore);
         let first_hit = match free(&preferred) {
@@ -218,7 +229,7 @@ impl RapierBackend<'_> {
         start: &Joints,
         goal: &Joints,
     ) -> Result<Vec<Joints>, Failure> {
-        let scene = self.collision_scene(arm);
+        let scene = self.collision_scene(arm, None);
         let others: Vec<Joints> = self.arms.iter().map(|a| a.q).collect();
         let options = motion::PlanOptions {
             rrt: motion::RrtOptions {
@@ -290,6 +301,13 @@ impl RapierBackend<'_> {
                 break;
             };
             error = pose_error(&seen, target);
+            if std::env::var_os("FLEXASM_TRACE").is_some() {
+                eprintln!(
+                    "fine placement: {:.2} mm, {:.2}°",
+                    error.0 * 1e3,
+                    error.1.to_degrees()
+                );
+            }
             if error.0 <= FINE.0 && error.1 <= FINE.1 {
                 break;
             }

@@ -42,6 +42,48 @@ fn symmetries(shape: Option<&Shape>) -> Vec<Isometry3<f64>> {
         .collect()
 }
 
+/// The gripper's opening when closed on a part held with `f`: the part's width along the
+/// grasp's X axis (its bounding box).
+fn closed_width(f: &PartFrames) -> f64 {
+    f.bbox_about_com.map_or(0.0, |b| {
+        let x = f.grasp_about_com.rotation * Vector3::x();
+        let half = (b.max - b.min) / 2.0;
+        2.0 * (x.x.abs() * half.x + x.y.abs() * half.y + x.z.abs() * half.z)
+    })
+}
+
+/// Grasps synthesised for a box (half extents `h`, centred at `centre` in the part frame): from
+/// each of its six faces, the pads on either pair of side faces that fits the stroke, the tool
+/// centre point `depth` below the face (or at the centre for a thin box).
+fn box_grasps(
+    centre: &Isometry3<f64>,
+    h: &Vector3<f64>,
+    stroke: f64,
+    depth: f64,
+) -> Vec<Isometry3<f64>> {
+    let axes = [Vector3::x(), Vector3::y(), Vector3::z()];
+    let mut out = Vec::new();
+    for a in 0..3 {
+        for sign in [1.0, -1.0] {
+            // The gripper comes from +Z of the grasp frame: Z points out of the face.
+            let z = axes[a] * sign;
+            for f in (0..3).filter(|&f| f != a) {
+                if 2.0 * h[f] > stroke {
+                    continue;
+                }
+                let x = axes[f];
+                let y = z.cross(&x);
+                let rotation = UnitQuaternion::from_rotation_matrix(
+                    &nalgebra::Rotation3::from_basis_unchecked(&[x, y, z]),
+                );
+                let at = z * (h[a] - depth).max(0.0);
+                out.push(centre * Isometry3::from_parts(Translation3::from(at), rotation));
+            }
+        }
+    }
+    out
+}
+
 /// The turn that points grasp `g` (about the centre of mass, part axes) straight up: the part
 /// lies in its tray so that the gripper comes from above.
 fn upright(g: &Isometry3<f64>) -> UnitQuaternion<f64> {
@@ -68,21 +110,25 @@ impl RapierBackend<'_> {
                 let frames = PartFrames::new(p, &self.analysis.parts[k]);
                 let final_pose = self.cell.final_pose(p);
                 let base = a.base.translation.vector;
-                self.grasp_candidates(k)
-                    .into_iter()
-                    .filter_map(|g| {
-                        let e = poses::grasp_target(&final_pose, &frames.with_grasp(g));
-                        let flange = poses::flange_target(&e, tcp);
-                        a.selection.half_ranges?;
-                        crate::kinematics::Ur::UR5
-                            .nearest(&(a.base.inverse() * flange), &a.home, &a.selection)
-                            .ok()?;
-                        let approach = e.rotation * Vector3::x();
-                        let towards = (e.translation.vector - base).normalize();
-                        Some((approach.dot(&towards), g))
-                    })
-                    .max_by(|x, y| x.0.total_cmp(&y.0))
-                    .map(|(_, g)| upright(&g))
+                let mut best: Option<(f64, Isometry3<f64>)> = None;
+                for g in self.grasp_candidates(k) {
+                    let f = frames.with_grasp(g);
+                    let e = poses::grasp_target(&final_pose, &f);
+                    let flange = poses::flange_target(&e, tcp);
+                    let free = self
+                        .ik_free_opening(arm, &flange, &[p.name.as_str()], Some(closed_width(&f)))
+                        .is_ok();
+                    if !free {
+                        continue;
+                    }
+                    let approach = e.rotation * Vector3::x();
+                    let towards = (e.translation.vector - base).normalize();
+                    let score = approach.dot(&towards);
+                    if best.as_ref().is_none_or(|(s, _)| score > *s + 1e-9) {
+                        best = Some((score, g));
+                    }
+                }
+                best.map(|(_, g)| upright(&g))
             })
             .collect()
     }
@@ -95,6 +141,13 @@ impl RapierBackend<'_> {
         let com = Translation3::from(p.center_of_mass.coords);
         let mut given = vec![g.grasp_about_com];
         given.extend(g.alternative_grasps_about_com.iter().copied());
+        // A box can be taken from any face: those grasps join the document's, after them.
+        if let Some(Shape::Box { size, pose }) = &p.shape {
+            let depth = (self.options.gripper.pad[2] / 2.0).min(0.015);
+            for b in box_grasps(pose, &(size / 2.0), self.options.gripper.stroke, depth) {
+                given.push(com.inverse() * b);
+            }
+        }
         let mut out = Vec::new();
         let flip = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), PI);
         let images: Vec<Isometry3<f64>> = std::iter::once(Isometry3::identity())
@@ -131,20 +184,12 @@ impl RapierBackend<'_> {
                 self.ik_free(arm, &flange, &[p.name.as_str()]).is_ok()
             })
         };
-        // At the final pose: the hand around the part, clear of all but the parts it mates.
-        let mut mates: Vec<&str> = vec![p.name.as_str()];
-        for r in self
-            .asm
-            .relations
-            .iter()
-            .filter(|r| r.child == k || r.parent == k)
-        {
-            mates.push(self.asm.parts[r.parent].name.as_str());
-            mates.push(self.asm.parts[r.child].name.as_str());
-        }
+        // At the final pose: the hand around the part, clear of everything else there (its
+        // parent included: pads that would touch the parent's edge push the part off its seat).
         let then = |f: &PartFrames| {
             let exact = poses::grasp_target(&final_pose, f);
-            self.ik_free(arm, &poses::flange_target(&exact, tcp), &mates)
+            let flange = poses::flange_target(&exact, tcp);
+            self.ik_free_opening(arm, &flange, &[p.name.as_str()], Some(closed_width(f)))
                 .is_ok()
         };
         // How naturally the arm holds the part at its final pose: the gripper pointing away
@@ -167,6 +212,20 @@ impl RapierBackend<'_> {
                 continue;
             }
             fallback.get_or_insert(f);
+            if std::env::var_os("FLEXASM_TRACE").is_some() {
+                let e = poses::grasp_target(&final_pose, &f);
+                let flange = poses::flange_target(&e, tcp);
+                let a = e.rotation * Vector3::x();
+                eprintln!(
+                    "grasp candidate for {}: approach ({:.2} {:.2} {:.2}) at the final pose: {:?}",
+                    p.name,
+                    a.x,
+                    a.y,
+                    a.z,
+                    self.ik_free_opening(arm, &flange, &[p.name.as_str()], Some(closed_width(&f)))
+                        .err()
+                );
+            }
             if then(&f) {
                 let score = outward(&f);
                 if best.as_ref().is_none_or(|(s, _)| score > *s + 1e-9) {

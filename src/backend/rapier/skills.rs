@@ -19,6 +19,9 @@ pub(super) const MARGIN: f64 = 0.03;
 const SLOW: f64 = 0.15;
 /// A held part moving more than this in the hand counts as a slip, metres.
 const SLIP: f64 = 2e-3;
+/// How far a grasped part is lifted out of its tray (after the first centimetre), metres:
+/// clear of its neighbours' boxes with the planner's margin even if it sits tilted in the hand.
+const LIFT: f64 = 0.09;
 /// Height of the standby pose above the build point, metres.
 const STANDBY_HEIGHT: f64 = 0.25;
 /// Screw turns are cut into this many steps per turn.
@@ -50,32 +53,51 @@ fn box_shape(part: &crate::model::Part) -> Option<(Isometry3<f64>, SharedShape)>
 
 impl RapierBackend<'_> {
     /// The kinematic collision scene for a move of `arm`: the table, both arms with their
-    /// grippers, every part not carried as its bounding box where it is, and the carried parts.
-    pub(super) fn collision_scene(&self, _arm: usize) -> CollisionScene {
+    /// grippers (`arm`'s at `opening` if given, else as they are), every part not carried as its
+    /// bounding box where it is, and the carried parts.
+    pub(super) fn collision_scene(&self, arm: usize, opening: Option<f64>) -> CollisionScene {
         let spec = self.options.gripper;
         let palm_len = (spec.tcp - spec.pad[2]).max(0.02);
-        let tool = vec![
-            (
-                Isometry3::translation(0.0, 0.0, palm_len / 2.0),
-                SharedShape::cuboid(0.045, 0.03, (palm_len / 2.0) as f32),
-            ),
-            (
-                Isometry3::translation(0.0, 0.0, spec.tcp - spec.pad[2] / 2.0),
-                // The pads at a 70 mm opening: the planner's gripper, between the fully open one
-                // (which would make every grasp next to a table collide) and a closed one.
-                SharedShape::cuboid(
-                    (0.035 + spec.pad[0]) as f32,
-                    (spec.pad[1] / 2.0) as f32,
-                    (spec.pad[2] / 2.0) as f32,
+        // Each arm's gripper as it is now: the palm and the two pads at their current opening
+        // (the moving arm opens fully before a grasp and is closed on its part while carrying).
+        let tool = |opening: f64| {
+            let pad = |side: f64| {
+                (
+                    Isometry3::translation(
+                        side * (opening / 2.0 + spec.pad[0] / 2.0),
+                        0.0,
+                        spec.tcp - spec.pad[2] / 2.0,
+                    ),
+                    SharedShape::cuboid(
+                        (spec.pad[0] / 2.0) as f32,
+                        (spec.pad[1] / 2.0) as f32,
+                        (spec.pad[2] / 2.0) as f32,
+                    ),
+                )
+            };
+            vec![
+                (
+                    Isometry3::translation(0.0, 0.0, palm_len / 2.0),
+                    SharedShape::cuboid(0.045, 0.03, (palm_len / 2.0) as f32),
                 ),
-            ),
-        ];
+                pad(1.0),
+                pad(-1.0),
+            ]
+        };
         let arms = self
             .arms
             .iter()
-            .map(|a| ArmModel {
-                tool: tool.clone(),
-                ..ArmModel::new(&a.name, Ur::UR5, a.base)
+            .enumerate()
+            .map(|(i, a)| {
+                let opening = opening
+                    .filter(|_| i == arm)
+                    .or_else(|| self.world.as_ref().and_then(|w| w.opening(i)))
+                    .unwrap_or(spec.stroke)
+                    .clamp(0.0, spec.stroke);
+                ArmModel {
+                    tool: tool(opening),
+                    ..ArmModel::new(&a.name, Ur::UR5, a.base)
+                }
             })
             .collect();
         let mut obstacles = vec![Obstacle {
@@ -96,6 +118,16 @@ impl RapierBackend<'_> {
         }
         let mut held = Vec::new();
         let Some(w) = &self.world else {
+            // Before the cell is built (choosing kitting turns): the grounded parts in place.
+            for p in self.asm.parts.iter().filter(|p| p.grounded) {
+                if let Some((local, shape)) = box_shape(p) {
+                    obstacles.push(Obstacle {
+                        label: p.name.clone(),
+                        pose: self.cell.final_pose(p) * local,
+                        shape,
+                    });
+                }
+            }
             return CollisionScene {
                 world: CollisionWorld {
                     arms,
@@ -326,7 +358,7 @@ impl RapierBackend<'_> {
             self.world()?.let_go(arm);
             self.world()?.set_opening(arm, stroke);
         }
-        self.move_straight(arm, &(Translation3::new(0.0, 0.0, 0.04) * lift), SLOW)?;
+        self.move_straight(arm, &(Translation3::new(0.0, 0.0, LIFT) * lift), SLOW)?;
         self.check_in_hand(arm, k, &in_hand)?;
         self.standby(arm, k)?;
         self.check_in_hand(arm, k, &in_hand)
@@ -525,11 +557,22 @@ impl RapierBackend<'_> {
     /// Release: open, let go, check that an unsecured part stays put, back off and go home.
     fn release(&mut self, arm: usize) -> Result<(), Failure> {
         let stroke = self.options.gripper.stroke;
-        self.world()?.set_opening(arm, stroke);
-        self.settle(0.2)?;
-        let part = self.world()?.let_go(arm);
+        // Where the part is as the hand lets go: the reference for whether it stays put.
+        let part = self.world()?.held(arm);
         self.released_at = part.and_then(|k| Some((k, self.world.as_ref()?.pose(k)?)));
-        self.settle(0.5)?;
+        self.world()?.let_go(arm);
+        if let Some(k) = part {
+            self.settle_on_release(arm, k)?;
+            self.released_at = self.world.as_ref().and_then(|w| Some((k, w.pose(k)?)));
+        }
+        // Open gently, a few millimetres at a time: snapping the pads open kicks a free part.
+        let mut opening = self.world()?.opening(arm).unwrap_or(0.0);
+        while opening < stroke {
+            opening = (opening + 0.004).min(stroke);
+            self.world()?.set_opening(arm, opening);
+            self.settle(0.02)?;
+        }
+        self.settle(0.3)?;
         if let Some((k, before)) = self.released_at {
             let after = self.world()?.pose(k).unwrap_or(before);
             let moved = pose_error(&before, &after).0;
@@ -550,6 +593,36 @@ impl RapierBackend<'_> {
         self.back_off(arm)?;
         let home = self.arms[arm].home;
         self.move_joints(arm, &home)
+    }
+
+    /// A free part inserted on its parent can shift as the hand lets go (the arm stops pressing
+    /// it): with the pads still closed, measure the shift; while it is more than half the
+    /// tolerance, grip again, place it that much the other way, and let go again (twice at most).
+    fn settle_on_release(&mut self, arm: usize, k: usize) -> Result<(), Failure> {
+        let Some(&(_, parent)) = self.inserted.iter().find(|(c, _)| *c == k) else {
+            return Ok(());
+        };
+        if self.links.contains_key(&k) {
+            return Ok(());
+        }
+        let mut aim = Translation3::identity();
+        for _ in 0..2 {
+            self.settle(0.2)?;
+            let (Some(target), Some(seen)) = (self.target(k, parent), self.world()?.pose(k)) else {
+                return Ok(());
+            };
+            let shift = seen.translation.vector - target.translation.vector;
+            if shift.norm() <= self.options.tolerance.0 / 2.0
+                || self.world()?.pad_contacts(arm, k) != [true, true]
+            {
+                return Ok(());
+            }
+            aim = Translation3::from(-shift) * aim;
+            self.world()?.hold(arm, k);
+            self.place_precisely(arm, k, &(aim * target))?;
+            self.world()?.let_go(arm);
+        }
+        self.settle(0.2)
     }
 
     /// Backs the gripper off along its approach axis (flange −Z) by a few centimetres.
