@@ -44,7 +44,7 @@ fn symmetries(shape: Option<&Shape>) -> Vec<Isometry3<f64>> {
 
 /// The gripper's opening when closed on a part held with `f`: the part's width along the
 /// grasp's X axis (its bounding box).
-fn closed_width(f: &PartFrames) -> f64 {
+pub(super) fn closed_width(f: &PartFrames) -> f64 {
     f.bbox_about_com.map_or(0.0, |b| {
         let x = f.grasp_about_com.rotation * Vector3::x();
         let half = (b.max - b.min) / 2.0;
@@ -93,6 +93,37 @@ fn upright(g: &Isometry3<f64>) -> UnitQuaternion<f64> {
 }
 
 impl RapierBackend<'_> {
+    /// Where part `k` will be at the pre-contact pose of its insertion, its parent at its final
+    /// pose: its final pose moved back along the insertion axis by the approach distance.
+    fn insertion_distant(&self, k: usize) -> Option<Isometry3<f64>> {
+        let r = self.asm.relations.iter().rposition(|r| r.child == k)?;
+        let parent = self.asm.relations[r].parent;
+        let axis = self.cell.final_pose(&self.asm.parts[parent]).rotation
+            * self.analysis.relations[r].insertion_axis.into_inner();
+        let distance =
+            self.approach_distance_at(k, parent, &self.cell.final_pose(&self.asm.parts[parent]));
+        Some(Translation3::from(-axis * distance) * self.cell.final_pose(&self.asm.parts[k]))
+    }
+
+    /// Whether arm `arm` holding `k` with `f` reaches the final pose (gripper closed on the part,
+    /// clear of everything but the part) and the insertion's pre-contact pose.
+    fn fits_final(&self, arm: usize, k: usize, f: &PartFrames) -> bool {
+        let tcp = self.options.gripper.tcp;
+        let name = self.asm.parts[k].name.as_str();
+        let at = |pose: &Isometry3<f64>| {
+            let e = poses::grasp_target(pose, f);
+            self.ik_free_opening(
+                arm,
+                &poses::flange_target(&e, tcp),
+                &[name],
+                Some(closed_width(f)),
+            )
+            .is_ok()
+        };
+        at(&self.cell.final_pose(&self.asm.parts[k]))
+            && self.insertion_distant(k).is_none_or(|d| at(&d))
+    }
+
     /// Per part, the kitting orientation for the grasp its picker arm will use: the candidate
     /// that holds the part most naturally at its final pose (pointing away from the arm's base)
     /// with the arm reaching that pose, turned upright. `None` where there is no picker or no
@@ -101,7 +132,6 @@ impl RapierBackend<'_> {
         &self,
         pickers: &[Option<usize>],
     ) -> Vec<Option<UnitQuaternion<f64>>> {
-        let tcp = self.options.gripper.tcp;
         (0..self.asm.parts.len())
             .map(|k| {
                 let arm = pickers.get(k).copied().flatten()?;
@@ -113,14 +143,10 @@ impl RapierBackend<'_> {
                 let mut best: Option<(f64, Isometry3<f64>)> = None;
                 for g in self.grasp_candidates(k) {
                     let f = frames.with_grasp(g);
-                    let e = poses::grasp_target(&final_pose, &f);
-                    let flange = poses::flange_target(&e, tcp);
-                    let free = self
-                        .ik_free_opening(arm, &flange, &[p.name.as_str()], Some(closed_width(&f)))
-                        .is_ok();
-                    if !free {
+                    if !self.fits_final(arm, k, &f) {
                         continue;
                     }
+                    let e = poses::grasp_target(&final_pose, &f);
                     let approach = e.rotation * Vector3::x();
                     let towards = (e.translation.vector - base).normalize();
                     let score = approach.dot(&towards);
@@ -186,12 +212,7 @@ impl RapierBackend<'_> {
         };
         // At the final pose: the hand around the part, clear of everything else there (its
         // parent included: pads that would touch the parent's edge push the part off its seat).
-        let then = |f: &PartFrames| {
-            let exact = poses::grasp_target(&final_pose, f);
-            let flange = poses::flange_target(&exact, tcp);
-            self.ik_free_opening(arm, &flange, &[p.name.as_str()], Some(closed_width(f)))
-                .is_ok()
-        };
+        let then = |f: &PartFrames| self.fits_final(arm, k, f);
         // How naturally the arm holds the part at its final pose: the gripper pointing away
         // from the arm's base (reaching out, not back towards itself).
         let base = self.arms[arm].base.translation.vector;

@@ -17,11 +17,15 @@ use crate::kinematics::{pose_error, Ur};
 pub(super) const MARGIN: f64 = 0.03;
 /// Speed (fraction of the limits) of moves in contact or close to it.
 const SLOW: f64 = 0.15;
-/// A held part moving more than this in the hand counts as a slip, metres.
-const SLIP: f64 = 2e-3;
+/// A held part moving more than this in the hand counts as a slip, metres. The fixed grasp
+/// joint on the arm's last link gives a few millimetres under fast moves; fine placement
+/// measures the part anyway, so only a part leaving the hand matters.
+const SLIP: f64 = 1e-2;
 /// How far a grasped part is lifted out of its tray (after the first centimetre), metres:
 /// clear of its neighbours' boxes with the planner's margin even if it sits tilted in the hand.
 const LIFT: f64 = 0.09;
+/// How much wider than the part the pads open to grasp or to let go, metres.
+const RELEASE_CLEARANCE: f64 = 0.03;
 /// Height of the standby pose above the build point, metres.
 const STANDBY_HEIGHT: f64 = 0.25;
 /// Screw turns are cut into this many steps per turn.
@@ -320,7 +324,8 @@ impl RapierBackend<'_> {
             .map_err(|e| Failure::Unreachable(format!("{name}: {e}")))?;
         let tcp = self.options.gripper.tcp;
         let stroke = self.options.gripper.stroke;
-        self.world()?.set_opening(arm, stroke);
+        let open = (super::grasps::closed_width(&frames) + 2.0 * RELEASE_CLEARANCE).min(stroke);
+        self.world()?.set_opening(arm, open);
         self.move_to(arm, &poses::flange_target(&approach.distant, tcp))?;
         self.move_straight(arm, &poses::flange_target(&approach.exact, tcp), SLOW)?;
         self.world()?.set_opening(arm, 0.0);
@@ -502,16 +507,26 @@ impl RapierBackend<'_> {
 
     /// The distance of the pre-contact pose from the assembled pose along the insertion axis.
     fn approach_distance(&self, k: usize, onto: usize) -> f64 {
-        let (Some(r), Some(w)) = (self.relation(k, onto), &self.world) else {
-            return 0.08;
-        };
-        let Some(parent_pose) = w.pose(onto) else {
+        match self.world.as_ref().and_then(|w| w.pose(onto)) {
+            Some(parent_pose) => self.approach_distance_at(k, onto, &parent_pose),
+            None => 0.08,
+        }
+    }
+
+    /// [`Self::approach_distance`] with the parent at `parent_pose`.
+    pub(super) fn approach_distance_at(
+        &self,
+        k: usize,
+        onto: usize,
+        parent_pose: &Isometry3<f64>,
+    ) -> f64 {
+        let Some(r) = self.relation(k, onto) else {
             return 0.08;
         };
         let parent = PartFrames::new(&self.asm.parts[onto], &self.analysis.parts[onto]);
         let child = PartFrames::new(&self.asm.parts[k], &self.analysis.parts[k]);
         poses::insert_approach(
-            &parent_pose,
+            parent_pose,
             &parent,
             &self.analysis.relations[r],
             &child,
@@ -566,9 +581,11 @@ impl RapierBackend<'_> {
             self.released_at = self.world.as_ref().and_then(|w| Some((k, w.pose(k)?)));
         }
         // Open gently, a few millimetres at a time: snapping the pads open kicks a free part.
+        // Only a little wider than the part: a fully open gripper pushes its neighbours away.
         let mut opening = self.world()?.opening(arm).unwrap_or(0.0);
-        while opening < stroke {
-            opening = (opening + 0.004).min(stroke);
+        let wide = (opening + RELEASE_CLEARANCE).min(stroke);
+        while opening < wide {
+            opening = (opening + 0.004).min(wide);
             self.world()?.set_opening(arm, opening);
             self.settle(0.02)?;
         }
