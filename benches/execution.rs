@@ -1,6 +1,6 @@
 //! The rapier backend's speed, `cargo bench --bench execution`: the real-time factor
-//! (simulated seconds per wall-clock second) of the BDU, the WRS 2020 unit and the switch run
-//! in physics as far as they get, one thread, with the set-up (convex decompositions) apart.
+//! (simulated seconds per wall-clock second) of the switch, the block world, the BDU and the WRS
+//! 2020 unit run in physics as far as they get, one thread, with the set-up (convex decompositions) apart.
 //! `cargo bench --bench execution -- faults` instead runs the fault-injection experiment: 20
 //! seeded BDU runs with ±2 mm kitting pose noise and one forced slip each, counting the runs
 //! that complete.
@@ -71,6 +71,7 @@ fn main() {
     }
     let mut inputs = vec![
         ("switch", root.join("fixtures/thesis/switch.json")),
+        ("blockworld", root.join("fixtures/thesis/blockworld.json")),
         ("bdu", root.join("fixtures/thesis/bdu.json")),
     ];
     let wrs = root.join("fixtures/o2ac/wrs2020.yaml");
