@@ -60,6 +60,7 @@ fn each_fixture_s_first_grasp_holds_its_part_in_physics() {
         "thesis/blockworld.json",
         "thesis/perfume.json",
         "thesis/bdu.json",
+        "thesis/clutch_outer.json",
         "o2ac/peg_board",
     ] {
         let (kb, graph, loaded, seq) = prepared(name, 1);
