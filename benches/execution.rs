@@ -24,8 +24,8 @@ fn run(path: &Path, options: RapierOptions) -> ExecutionReport {
     flexasm::plan::plan_assembly(&kb, &graph).expect("plans");
     let (seq, _) = flexasm::interpret::interpret_checked(&kb, &graph, &Cell::with_arms(2))
         .expect("interprets");
-    let pickers = flexasm::backend::pickers(&loaded.assembly, &seq);
-    let mut backend = RapierBackend::new(&loaded.assembly, &loaded.analysis, pickers, options);
+    let mut backend =
+        RapierBackend::for_sequence(&loaded.assembly, &loaded.analysis, &seq, options);
     let start = Instant::now();
     let report = dispatch(&kb, &graph, &seq, &mut backend).expect("dispatches");
     backend.report(&report, start.elapsed().as_secs_f64())

@@ -43,11 +43,19 @@ fn prepared(
     (kb, graph, loaded, seq)
 }
 
+/// The rapier backend for a prepared fixture.
+fn backend<'a>(
+    loaded: &'a LoadedDocument,
+    seq: &SkillSequence,
+    options: RapierOptions,
+) -> RapierBackend<'a> {
+    RapierBackend::for_sequence(&loaded.assembly, &loaded.analysis, seq, options)
+}
+
 /// Runs the first `skills` skills of `name` in physics.
 fn run(name: &str, skills: usize, options: RapierOptions) -> (Report, Vec<String>, f64) {
     let (kb, graph, loaded, seq) = prepared(name, skills);
-    let pickers = flexasm::backend::pickers(&loaded.assembly, &seq);
-    let mut backend = RapierBackend::new(&loaded.assembly, &loaded.analysis, pickers, options);
+    let mut backend = backend(&loaded, &seq, options);
     let report = dispatch(&kb, &graph, &seq, &mut backend).unwrap();
     let outcomes = backend.outcomes.iter().map(|o| o.outcome.clone()).collect();
     (report, outcomes, backend.sim_time())
@@ -64,13 +72,7 @@ fn each_fixture_s_first_grasp_holds_its_part_in_physics() {
         "o2ac/peg_board",
     ] {
         let (kb, graph, loaded, seq) = prepared(name, 1);
-        let pickers = flexasm::backend::pickers(&loaded.assembly, &seq);
-        let mut backend = RapierBackend::new(
-            &loaded.assembly,
-            &loaded.analysis,
-            pickers,
-            Default::default(),
-        );
+        let mut backend = backend(&loaded, &seq, RapierOptions::default());
         let report = dispatch(&kb, &graph, &seq, &mut backend).unwrap();
         assert!(report.stop.is_none(), "{name}: {:?}", report.stop);
         let first = &backend.outcomes[0];
@@ -130,13 +132,7 @@ fn kitting_noise_moves_parts_and_the_grasp_follows_them() {
 #[test]
 fn the_execution_log_with_pose_errors_reaches_the_store() {
     let (kb, graph, loaded, seq) = prepared("thesis/blockworld.json", 2);
-    let pickers = flexasm::backend::pickers(&loaded.assembly, &seq);
-    let mut backend = RapierBackend::new(
-        &loaded.assembly,
-        &loaded.analysis,
-        pickers,
-        Default::default(),
-    );
+    let mut backend = backend(&loaded, &seq, RapierOptions::default());
     dispatch(&kb, &graph, &seq, &mut backend).unwrap();
     let q = "PREFIX fa: <https://flexasm.org/ontology/assembly_base#>
         SELECT ?e ?b WHERE { ?r a fa:ExecutionRecord ; fa:backendName ?b ; fa:positionError ?e }";
@@ -161,7 +157,6 @@ fn the_execution_log_with_pose_errors_reaches_the_store() {
 #[test]
 fn a_cell_too_small_for_the_kitting_scene_is_refused_with_the_parts_named() {
     let (kb, graph, loaded, seq) = prepared("thesis/switch.json", 1);
-    let pickers = flexasm::backend::pickers(&loaded.assembly, &seq);
     let cell = flexasm::backend::workcell::Workcell {
         table: [0.3, 0.3],
         ..flexasm::backend::workcell::Workcell::for_assembly(&loaded.assembly)
@@ -170,7 +165,7 @@ fn a_cell_too_small_for_the_kitting_scene_is_refused_with_the_parts_named() {
         workcell: Some(cell),
         ..RapierOptions::default()
     };
-    let mut backend = RapierBackend::new(&loaded.assembly, &loaded.analysis, pickers, options);
+    let mut backend = backend(&loaded, &seq, options);
     let err = dispatch(&kb, &graph, &seq, &mut backend)
         .unwrap_err()
         .to_string();

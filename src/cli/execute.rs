@@ -117,9 +117,8 @@ pub fn execute(
             input.display()
         )));
     };
-    let pickers = flexasm::backend::pickers(&loaded.assembly, seq);
     let mut backend =
-        RapierBackend::new(&loaded.assembly, &loaded.analysis, pickers, args.options()?);
+        RapierBackend::for_sequence(&loaded.assembly, &loaded.analysis, seq, args.options()?);
     let start = Instant::now();
     let run = dispatch::dispatch(kb, graph, seq, &mut backend)?;
     let report = backend.report(&run, start.elapsed().as_secs_f64());

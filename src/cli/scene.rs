@@ -41,11 +41,10 @@ pub fn export_scene(
     let graph = kb.resolve_assembly(&summary.graph)?;
     flexasm::plan::plan_assembly(kb, &graph)?;
     let (seq, _) = super::interpret_checked(kb, &graph, 2)?;
-    let pickers = flexasm::backend::pickers(&loaded.assembly, &seq);
-    let mut backend = flexasm::backend::rapier::RapierBackend::new(
+    let mut backend = flexasm::backend::rapier::RapierBackend::for_sequence(
         &loaded.assembly,
         &loaded.analysis,
-        pickers,
+        &seq,
         Default::default(),
     );
     let poses = backend

@@ -151,6 +151,17 @@ impl<'a> RapierBackend<'a> {
         }
     }
 
+    /// A backend for running `seq`: each part waits in the tray of the arm that grasps it first
+    /// ([`super::pickers`]).
+    pub fn for_sequence(
+        asm: &'a Assembly,
+        analysis: &'a Analysis,
+        seq: &crate::interpret::SkillSequence,
+        options: RapierOptions,
+    ) -> Self {
+        Self::new(asm, analysis, super::pickers(asm, seq), options)
+    }
+
     /// The cell in use.
     pub fn workcell(&self) -> &Workcell {
         &self.cell
