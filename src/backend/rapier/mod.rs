@@ -238,11 +238,15 @@ impl<'a> RapierBackend<'a> {
             } else {
                 0.0
             },
+            // Every slip record was retried, except one the run stopped on.
             retries: run
                 .records
                 .iter()
                 .filter(|r| r.outcome.starts_with("slip"))
-                .count(),
+                .count()
+                .saturating_sub(usize::from(
+                    run.stop.as_ref().is_some_and(|s| s.reason.contains("failed: slip")),
+                )),
             skipped: run
                 .records
                 .iter()
