@@ -245,7 +245,9 @@ impl<'a> RapierBackend<'a> {
                 .filter(|r| r.outcome.starts_with("slip"))
                 .count()
                 .saturating_sub(usize::from(
-                    run.stop.as_ref().is_some_and(|s| s.reason.contains("failed: slip")),
+                    run.stop
+                        .as_ref()
+                        .is_some_and(|s| s.reason.contains("failed: slip")),
                 )),
             skipped: run
                 .records
