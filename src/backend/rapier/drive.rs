@@ -123,7 +123,7 @@ impl RapierBackend<'_> {
         scale: f64,
     ) -> Result<(), Failure> {
         let duration = trajectory.duration();
-        if std::env::var_os("FLEXASM_TRACE").is_some() {
+        if super::tracing() {
             eprintln!(
                 "t={:.2} {} arm: {} waypoints, {duration:.2} s at {scale}",
                 self.sim_time(),
@@ -149,7 +149,7 @@ impl RapierBackend<'_> {
     /// A joint-space move of `arm` to the configuration reaching `flange`, around obstacles
     /// when the straight joint path collides.
     pub(super) fn move_to(&mut self, arm: usize, flange: &Isometry3<f64>) -> Result<(), Failure> {
-        if std::env::var_os("FLEXASM_TRACE").is_some() {
+        if super::tracing() {
             let (p, z) = (
                 flange.translation.vector,
                 flange.rotation * nalgebra::Vector3::z(),
@@ -245,7 +245,7 @@ impl RapierBackend<'_> {
             goal,
             &others,
             &scene.held,
-            &scene.ignore(),
+            &[],
             &options,
         )
         .map_err(|e| match e {
@@ -301,7 +301,7 @@ impl RapierBackend<'_> {
                 break;
             };
             error = pose_error(&seen, target);
-            if std::env::var_os("FLEXASM_TRACE").is_some() {
+            if super::tracing() {
                 eprintln!(
                     "fine placement: {:.2} mm, {:.2}°",
                     error.0 * 1e3,

@@ -233,7 +233,7 @@ impl RapierBackend<'_> {
                 continue;
             }
             fallback.get_or_insert(f);
-            if std::env::var_os("FLEXASM_TRACE").is_some() {
+            if super::tracing() {
                 let e = poses::grasp_target(&final_pose, &f);
                 let flange = poses::flange_target(&e, tcp);
                 let a = e.rotation * Vector3::x();

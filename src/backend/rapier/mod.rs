@@ -30,6 +30,13 @@ use crate::kinematics::{HalfRanges, Joints, Selection, Ur};
 use crate::model::Assembly;
 pub use report::{ExecutionReport, Faults, PartOutcome, Replay, SkillOutcome};
 
+/// Whether `FLEXASM_TRACE` asks for the moves, grasp candidates and fine-placement errors on
+/// stderr (read once).
+fn tracing() -> bool {
+    static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *ON.get_or_init(|| std::env::var_os("FLEXASM_TRACE").is_some())
+}
+
 /// How the backend runs, and which faults it injects.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RapierOptions {

@@ -37,13 +37,6 @@ pub(super) struct CollisionScene {
     pub held: Vec<Held>,
 }
 
-impl CollisionScene {
-    /// Labels ignored in this scene's checks (none: every part counts).
-    pub fn ignore(&self) -> Vec<&str> {
-        Vec::new()
-    }
-}
-
 /// A part's bounding box as a cuboid posed in the part frame.
 fn box_shape(part: &crate::model::Part) -> Option<(Isometry3<f64>, SharedShape)> {
     let b = part.bounding_box?;
@@ -450,17 +443,7 @@ impl RapierBackend<'_> {
             let start = Translation3::from(-axis.into_inner() * pitch) * target;
             self.move_straight(arm, &flange_for(&start), SLOW)?;
             self.place_precisely(arm, k, &start)?;
-            let point = Point3::from(target.translation.vector);
-            let begin = self.flange_commanded(arm);
-            let mut path = vec![self.arms[arm].q];
-            for step in 1..=TURN_STEPS {
-                let s = step as f64 / TURN_STEPS as f64;
-                let pose =
-                    Self::screwed(&begin, &point, &axis, s * std::f64::consts::TAU, s * pitch);
-                let last = *path.last().expect("starts with the command");
-                path.push(self.ik(arm, &pose, &last)?);
-            }
-            self.follow_smooth(arm, &path, SLOW)?;
+            self.turn(arm, &Point3::from(target.translation.vector), &axis, 1.0)?;
         } else {
             self.move_straight(arm, &flange_for(&target), SLOW)?;
         }
@@ -485,10 +468,12 @@ impl RapierBackend<'_> {
     /// anything else stays a free body resting on its contacts.
     fn secure(&mut self, k: usize, onto: usize, screwed: bool) -> Result<(), Failure> {
         let relative = self.relative(k, onto);
-        let r = self.relation(k, onto).map(|r| &self.asm.relations[r]);
-        let fixed =
-            screwed || r.is_some_and(|r| r.presatisfied) || self.world()?.is_press_fit(onto, k);
-        let out = Unit::new_normalize(-self.relation(k, onto).map_or(-Vector3::z(), |r| {
+        let r = self.relation(k, onto);
+        let fixed = screwed
+            || r.is_some_and(|r| self.asm.relations[r].presatisfied)
+            || self.world()?.is_press_fit(onto, k);
+        // Out of the seat: against the insertion axis (parent frame); up without a relation.
+        let out = Unit::new_normalize(-r.map_or(-Vector3::z(), |r| {
             self.analysis.relations[r].insertion_axis.into_inner()
         }));
         let world = self.world()?;
@@ -549,24 +534,30 @@ impl RapierBackend<'_> {
                 .translation
                 .vector,
         );
+        self.turn(arm, &point, &axis, -1.0)?;
+        self.loosened.insert(k);
+        Ok(())
+    }
+
+    /// One turn of the held part about the world axis through `point` along `axis`, advancing
+    /// one pitch along it (`direction` 1: screwing in; −1: back out).
+    fn turn(
+        &mut self,
+        arm: usize,
+        point: &Point3<f64>,
+        axis: &Unit<Vector3<f64>>,
+        direction: f64,
+    ) -> Result<(), Failure> {
         let begin = self.flange_commanded(arm);
         let pitch = self.options.pitch;
         let mut path = vec![self.arms[arm].q];
         for step in 1..=TURN_STEPS {
-            let s = step as f64 / TURN_STEPS as f64;
-            let pose = Self::screwed(
-                &begin,
-                &point,
-                &axis,
-                -s * std::f64::consts::TAU,
-                -s * pitch,
-            );
+            let s = direction * step as f64 / TURN_STEPS as f64;
+            let pose = Self::screwed(&begin, point, axis, s * std::f64::consts::TAU, s * pitch);
             let last = *path.last().expect("starts with the command");
             path.push(self.ik(arm, &pose, &last)?);
         }
-        self.follow_smooth(arm, &path, SLOW)?;
-        self.loosened.insert(k);
-        Ok(())
+        self.follow_smooth(arm, &path, SLOW)
     }
 
     /// Release: open, let go, check that an unsecured part stays put, back off and go home.
