@@ -42,6 +42,7 @@ fn skill(
         action: Some(1),
         label: Some("1".into()),
         snapshot: Some("1".into()),
+        removal: false,
     }
 }
 

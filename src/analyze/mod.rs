@@ -9,6 +9,7 @@ mod contacts;
 mod mass;
 mod mesh;
 mod proximity;
+mod snapshots;
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
@@ -19,6 +20,7 @@ pub use contacts::{contacts_bbox, world_aabb};
 pub use mass::{mass_properties, MassProperties};
 pub use mesh::{load_mesh, Mesh, MeshError, MAX_DEFECT_SHARE};
 pub use proximity::{collider, contacts_exact, to_pose, to_vector, Collider, PARRY_SCALE};
+pub use snapshots::{relative_in, snapshot_poses};
 
 /// Everything derived from one assembly.
 #[derive(Debug, Clone)]

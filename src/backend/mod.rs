@@ -70,6 +70,13 @@ pub struct Command {
     pub part: Option<String>,
     /// The part it is moved onto, into or within.
     pub onto: Option<String>,
+    /// The snapshot whose relations place the part (a part may sit elsewhere in an earlier
+    /// snapshot than in the finished assembly, as in the block world); `None`: the last.
+    pub snapshot: Option<String>,
+    /// A Release that puts the part back on the table, off the assembly ([`Skill::removal`]).
+    ///
+    /// [`Skill::removal`]: crate::interpret::Skill::removal
+    pub removal: bool,
 }
 
 /// What the backend reports after a skill.

@@ -89,7 +89,14 @@ impl ExecutionBackend for SymbolicBackend {
         };
         match c.kind {
             SkillKind::Grasp => *slot = Some(target()?),
-            SkillKind::Release => *slot = None,
+            SkillKind::Release => {
+                if let (true, Some(t)) = (c.removal, slot.take()) {
+                    // Back on the table: off the assembly.
+                    self.placed.remove(&t);
+                    self.attached.retain(|(a, _)| *a != t);
+                }
+                *slot = None;
+            }
             SkillKind::Insert | SkillKind::Screw | SkillKind::Shift => {
                 let t = target()?;
                 if slot.as_deref() != Some(t.as_str()) {

@@ -153,6 +153,24 @@ impl Workcell {
         Some((centre, half))
     }
 
+    /// Where `part`, turned by `rotation`, rests on the table over the footprint it took at
+    /// its kitting pose `slot` (its bounding box centred there, `lift` above the surface): where
+    /// a part taken off the assembly again is set down.
+    pub fn put_back(
+        &self,
+        part: &Part,
+        slot: &Isometry3<f64>,
+        rotation: &UnitQuaternion<f64>,
+        lift: f64,
+    ) -> Isometry3<f64> {
+        let was = turned_box(part, &slot.rotation);
+        let centre = slot.translation.vector + (was.min.coords + was.max.coords) / 2.0;
+        let b = turned_box(part, rotation);
+        let mid = (b.min.coords + b.max.coords) / 2.0;
+        let at = Vector3::new(centre.x - mid.x, centre.y - mid.y, lift - b.min.z);
+        Isometry3::from_parts(Translation3::from(at), *rotation)
+    }
+
     /// Final pose of a part in the world.
     pub fn final_pose(&self, part: &Part) -> Isometry3<f64> {
         self.assembly_location * part.pose

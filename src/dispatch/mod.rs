@@ -148,6 +148,8 @@ pub fn dispatch(
             arm: skill.arm_name.clone().unwrap_or_default(),
             part: skill.moved().map(str::to_string),
             onto: skill.onto().map(str::to_string),
+            snapshot: skill.snapshot.clone(),
+            removal: skill.removal,
         };
         let stopped = |reason: String| Stop {
             index: skill.index,

@@ -21,9 +21,16 @@ const DELIVERED: &str = include_str!("../../queries/dispatch/delivered.rq");
 const SECURED: &str = include_str!("../../queries/rules/secured.rq");
 const PLACED: &str = include_str!("../../queries/rules/placed.rq");
 
-/// The precondition (ASK) and effect (UPDATE) of a skill kind.
-fn skill_files(kind: SkillKind) -> (&'static str, &'static str, &'static str) {
-    match kind {
+/// The precondition (ASK) and effect (UPDATE) of a skill.
+fn skill_files(skill: &Skill) -> (&'static str, &'static str, &'static str) {
+    if skill.removal {
+        return (
+            "remove",
+            include_str!("../../queries/skills/remove.pre.rq"),
+            include_str!("../../queries/skills/remove.effect.ru"),
+        );
+    }
+    match skill.kind {
         SkillKind::Grasp => (
             "grasp",
             include_str!("../../queries/skills/grasp.pre.rq"),
@@ -182,7 +189,7 @@ impl World {
 
     /// `None` if the skill may run now; else the precondition that fails.
     pub fn precondition(&self, kb: &KnowledgeBase, skill: &Skill) -> Result<Option<String>> {
-        let (name, pre, _) = skill_files(skill.kind);
+        let (name, pre, _) = skill_files(skill);
         let q = bind(pre, &self.terms(skill)?);
         match kb.query(&q)? {
             QueryResults::Boolean(true) => Ok(None),
@@ -205,7 +212,7 @@ impl World {
 
     /// Applies the skill's effect and re-derives the rule facts.
     pub fn apply_effect(&self, kb: &KnowledgeBase, skill: &Skill) -> Result<()> {
-        let (name, _, effect) = skill_files(skill.kind);
+        let (name, _, effect) = skill_files(skill);
         let u = bind(effect, &self.terms(skill)?);
         SparqlEvaluator::new()
             .parse_update(&u)

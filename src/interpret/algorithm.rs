@@ -97,6 +97,7 @@ impl<'a> State<'a> {
             action: Some(of.index),
             label: Some(self.labels[of.index - 1].clone()),
             snapshot: Some(of.snapshot.clone()),
+            removal: false,
         });
     }
 
@@ -436,6 +437,12 @@ fn one_at_a_time(view: &PlanView, cell: &Cell) -> Result<Vec<Skill>> {
             }
         }
         st.release(arm, a);
+        if a.undo {
+            // Not back into the assembly: the Release puts the part on the table.
+            if let Some(last) = st.skills.last_mut() {
+                last.removal = true;
+            }
+        }
     }
     Ok(st.skills)
 }

@@ -94,6 +94,11 @@ pub struct Skill {
     pub label: Option<String>,
     /// The action's snapshot name.
     pub snapshot: Option<String>,
+    /// A Release that takes its part off the assembly and puts it back on the table (an undo
+    /// in the block-world pattern, Sec. 7.2.4): afterwards the part is neither in place nor
+    /// attached to anything.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub removal: bool,
 }
 
 impl Skill {

@@ -84,6 +84,23 @@ fn box_grasps(
     out
 }
 
+/// How naturally an arm standing at `base` holds a part with its end effector at `e`: the
+/// approach (the end effector's X) pointing away from the base (reaching out, not back
+/// towards itself), and even more, pointing down (a part set down from above is pressed onto
+/// its seat, and the wrist stays clear of the parts beside it). Callers subtract the closed
+/// width (metres): between equals, the narrower grip holds steadier.
+fn naturalness(e: &Isometry3<f64>, base: &Vector3<f64>) -> f64 {
+    let approach = e.rotation * Vector3::x();
+    let towards = (e.translation.vector - base).normalize();
+    approach.dot(&towards) + 1.5 * approach.dot(&-Vector3::z())
+}
+
+/// How wide the pads open to take a part with `f` (and to let it go).
+pub(super) fn open_width(backend: &RapierBackend<'_>, f: &PartFrames) -> f64 {
+    let stroke = backend.options.gripper.stroke;
+    (closed_width(f) + 2.0 * super::skills::RELEASE_CLEARANCE).min(stroke)
+}
+
 /// The turn that points grasp `g` (about the centre of mass, part axes) straight up: the part
 /// lies in its tray so that the gripper comes from above.
 fn upright(g: &Isometry3<f64>) -> UnitQuaternion<f64> {
@@ -96,13 +113,22 @@ impl RapierBackend<'_> {
     /// Where part `k` will be at the pre-contact pose of its insertion, its parent at its final
     /// pose: its final pose moved back along the insertion axis by the approach distance.
     fn insertion_distant(&self, k: usize) -> Option<Isometry3<f64>> {
-        let r = self.asm.relations.iter().rposition(|r| r.child == k)?;
+        let r = self
+            .asm
+            .snapshots
+            .get(self.snapshot)
+            .and_then(|s| {
+                s.relations
+                    .iter()
+                    .copied()
+                    .find(|&r| self.asm.relations[r].child == k)
+            })
+            .or_else(|| self.asm.relations.iter().rposition(|r| r.child == k))?;
         let parent = self.asm.relations[r].parent;
-        let axis = self.cell.final_pose(&self.asm.parts[parent]).rotation
+        let axis = self.goal_pose(parent).rotation
             * self.analysis.relations[r].insertion_axis.into_inner();
-        let distance =
-            self.approach_distance_at(k, parent, &self.cell.final_pose(&self.asm.parts[parent]));
-        Some(Translation3::from(-axis * distance) * self.cell.final_pose(&self.asm.parts[k]))
+        let distance = self.approach_distance_at(k, parent, &self.goal_pose(parent));
+        Some(Translation3::from(-axis * distance) * self.goal_pose(k))
     }
 
     /// Whether arm `arm` holding `k` with `f` reaches the final pose (gripper closed on the part,
@@ -120,43 +146,51 @@ impl RapierBackend<'_> {
             )
             .is_ok()
         };
-        at(&self.cell.final_pose(&self.asm.parts[k]))
-            && self.insertion_distant(k).is_none_or(|d| at(&d))
+        at(&self.goal_pose(k)) && self.insertion_distant(k).is_none_or(|d| at(&d))
     }
 
     /// Per part, the kitting orientation for the grasp its picker arm will use: the candidate
-    /// that holds the part most naturally at its final pose (pointing away from the arm's base)
-    /// with the arm reaching that pose, turned upright. `None` where there is no picker or no
-    /// candidate is reachable (the document's or the default orientation is kept).
-    pub(super) fn kitting_turns(
-        &self,
-        pickers: &[Option<usize>],
-    ) -> Vec<Option<UnitQuaternion<f64>>> {
-        (0..self.asm.parts.len())
+    /// that holds the part most naturally at the pose its first insertion puts it (pointing away
+    /// from the arm's base) with the arm reaching that pose past the parts in place by then
+    /// ([`first_insertions`]), turned upright. `None` where there is no picker or no candidate is
+    /// reachable (the document's or the default orientation is kept).
+    pub(super) fn kitting_turns(&mut self) -> Vec<Option<UnitQuaternion<f64>>> {
+        let saved = self.snapshot;
+        let turns = (0..self.asm.parts.len())
             .map(|k| {
-                let arm = pickers.get(k).copied().flatten()?;
-                let a = self.arms.get(arm)?;
-                let p = &self.asm.parts[k];
-                let frames = PartFrames::new(p, &self.analysis.parts[k]);
-                let final_pose = self.cell.final_pose(p);
-                let base = a.base.translation.vector;
-                let mut best: Option<(f64, Isometry3<f64>)> = None;
-                for g in self.grasp_candidates(k) {
-                    let f = frames.with_grasp(g);
-                    if !self.fits_final(arm, k, &f) {
-                        continue;
-                    }
-                    let e = poses::grasp_target(&final_pose, &f);
-                    let approach = e.rotation * Vector3::x();
-                    let towards = (e.translation.vector - base).normalize();
-                    let score = approach.dot(&towards);
-                    if best.as_ref().is_none_or(|(s, _)| score > *s + 1e-9) {
-                        best = Some((score, g));
-                    }
+                let arm = self.pickers.get(k).copied().flatten()?;
+                if let Some((s, before)) = self.ahead.get(k).cloned().flatten() {
+                    self.snapshot = s;
+                    self.in_place = before;
                 }
-                best.map(|(_, g)| upright(&g))
+                let turn = self.kitting_turn(arm, k);
+                self.in_place.clear();
+                turn
             })
-            .collect()
+            .collect();
+        self.snapshot = saved;
+        turns
+    }
+
+    fn kitting_turn(&self, arm: usize, k: usize) -> Option<UnitQuaternion<f64>> {
+        let a = self.arms.get(arm)?;
+        let p = &self.asm.parts[k];
+        let frames = PartFrames::new(p, &self.analysis.parts[k]);
+        let final_pose = self.goal_pose(k);
+        let base = a.base.translation.vector;
+        let mut best: Option<(f64, Isometry3<f64>)> = None;
+        for g in self.grasp_candidates(k) {
+            let f = frames.with_grasp(g);
+            if !self.fits_final(arm, k, &f) {
+                continue;
+            }
+            let score =
+                naturalness(&poses::grasp_target(&final_pose, &f), &base) - closed_width(&f);
+            if best.as_ref().is_none_or(|(s, _)| score > *s + 1e-9) {
+                best = Some((score, g));
+            }
+        }
+        best.map(|(_, g)| upright(&g))
     }
 
     /// Every grasp of part `k` (relative to its centre of mass): the preferred one first, the
@@ -198,16 +232,22 @@ impl RapierBackend<'_> {
         let p = &self.asm.parts[k];
         let frames = PartFrames::new(p, &self.analysis.parts[k]);
         let tcp = self.options.gripper.tcp;
-        let final_pose = self.cell.final_pose(p);
+        let final_pose = self.goal_pose(k);
         let from_above = |g: &Isometry3<f64>| {
             let approach = pose.rotation * g.rotation * -Vector3::z();
             approach.dot(&-Vector3::z()) >= 0.5
         };
-        // Now: the pre-contact pose (the straight approach from it is the grasp's own sweep).
+        // Now: the pre-contact pose, and the grasp pose with the pads open around the part (the
+        // straight approach between them is the grasp's own sweep; open pads must not land on
+        // the part's neighbours in the tray).
         let now = |f: &PartFrames| {
             poses::grasp_approach(pose, f, super::skills::MARGIN).is_ok_and(|a| {
-                let flange = poses::flange_target(&a.distant, tcp);
-                self.ik_free(arm, &flange, &[p.name.as_str()]).is_ok()
+                let distant = poses::flange_target(&a.distant, tcp);
+                let exact = poses::flange_target(&a.exact, tcp);
+                self.ik_free(arm, &distant, &[p.name.as_str()]).is_ok()
+                    && self
+                        .ik_free_opening(arm, &exact, &[p.name.as_str()], Some(open_width(self, f)))
+                        .is_ok()
             })
         };
         // At the final pose: the hand around the part, clear of everything else there (its
@@ -217,10 +257,7 @@ impl RapierBackend<'_> {
         // from the arm's base (reaching out, not back towards itself).
         let base = self.arms[arm].base.translation.vector;
         let outward = |f: &PartFrames| {
-            let e = poses::grasp_target(&final_pose, f);
-            let approach = e.rotation * Vector3::x();
-            let towards = (e.translation.vector - base).normalize();
-            approach.dot(&towards)
+            naturalness(&poses::grasp_target(&final_pose, f), &base) - closed_width(f)
         };
         let mut fallback = None;
         let mut best: Option<(f64, PartFrames)> = None;
@@ -256,4 +293,45 @@ impl RapierBackend<'_> {
         }
         best.map(|(_, f)| f).or(fallback).unwrap_or(frames)
     }
+}
+
+/// Per part, the snapshot of its first insertion (Insert, Screw or Shift) in `seq` and the
+/// parts in place just before it (grounded, delivered or inserted earlier, and not taken off
+/// again): what the arm holding it will meet there. `None` for a part never inserted.
+pub(super) fn first_insertions(
+    asm: &crate::model::Assembly,
+    seq: &crate::interpret::SkillSequence,
+) -> Vec<Option<(usize, Vec<usize>)>> {
+    use crate::interpret::SkillKind;
+    let index = |name: Option<&str>| name.and_then(|n| asm.parts.iter().position(|p| p.name == n));
+    let last = asm.snapshots.len().saturating_sub(1);
+    let mut in_place: Vec<usize> = (0..asm.parts.len())
+        .filter(|&k| asm.parts[k].grounded)
+        .chain(
+            asm.relations
+                .iter()
+                .filter(|r| r.presatisfied)
+                .map(|r| r.child),
+        )
+        .collect();
+    let mut out = vec![None; asm.parts.len()];
+    for s in &seq.skills {
+        let Some(k) = index(s.moved()) else { continue };
+        match s.kind {
+            SkillKind::Insert | SkillKind::Screw | SkillKind::Shift => {
+                let snapshot = s
+                    .snapshot
+                    .as_deref()
+                    .and_then(|n| asm.snapshots.iter().position(|x| x.name == n))
+                    .unwrap_or(last);
+                out[k].get_or_insert_with(|| (snapshot, in_place.clone()));
+                if !in_place.contains(&k) {
+                    in_place.push(k);
+                }
+            }
+            SkillKind::Release if s.removal => in_place.retain(|&j| j != k),
+            _ => {}
+        }
+    }
+    out
 }

@@ -12,7 +12,9 @@
 //! injected ([`RapierOptions`]): kitting pose noise, grasp pose noise, a forced slip.
 
 mod drive;
+mod goals;
 mod grasps;
+mod release;
 pub mod report;
 mod skills;
 
@@ -116,6 +118,20 @@ pub struct RapierBackend<'a> {
     released_at: Option<(usize, Isometry3<f64>)>,
     /// Wall-clock seconds the last `reset` took (building the cell: convex decompositions).
     setup_seconds: f64,
+    /// The snapshot of the command being run (index into `asm.snapshots`).
+    snapshot: usize,
+    /// Per snapshot, every part's CAD-frame pose ([`crate::analyze::snapshot_poses`]).
+    snapshot_poses: Vec<Vec<Isometry3<f64>>>,
+    /// The snapshot each inserted part was put in place for (else the last).
+    placed_in: HashMap<usize, usize>,
+    /// Every part's kitting pose: where a part taken off again is put back.
+    kitting: Vec<Isometry3<f64>>,
+    /// Per part, the snapshot of its first insertion and the parts in place by then
+    /// ([`grasps::first_insertions`]); empty unless built for a sequence.
+    ahead: Vec<Option<(usize, Vec<usize>)>>,
+    /// Before the cell is built (choosing kitting turns): the parts to take as in place, at
+    /// their pose in the current snapshot, besides the grounded ones.
+    in_place: Vec<usize>,
 }
 
 impl<'a> RapierBackend<'a> {
@@ -155,6 +171,12 @@ impl<'a> RapierBackend<'a> {
             pickers,
             released_at: None,
             setup_seconds: 0.0,
+            snapshot: asm.snapshots.len().saturating_sub(1),
+            snapshot_poses: crate::analyze::snapshot_poses(asm),
+            placed_in: HashMap::new(),
+            kitting: Vec::new(),
+            ahead: Vec::new(),
+            in_place: Vec::new(),
         }
     }
 
@@ -166,7 +188,9 @@ impl<'a> RapierBackend<'a> {
         seq: &crate::interpret::SkillSequence,
         options: RapierOptions,
     ) -> Self {
-        Self::new(asm, analysis, super::pickers(asm, seq), options)
+        let mut backend = Self::new(asm, analysis, super::pickers(asm, seq), options);
+        backend.ahead = grasps::first_insertions(asm, seq);
+        backend
     }
 
     /// The cell in use.
@@ -312,7 +336,7 @@ impl<'a> RapierBackend<'a> {
                 selection: sel,
             });
         }
-        let turns = self.kitting_turns(&self.pickers);
+        let turns = self.kitting_turns();
         let poses = self.cell.kitting_poses_turned(asm, &self.pickers, &turns);
         let off = self.cell.off_table(asm, &poses);
         if !off.is_empty() {
@@ -345,7 +369,16 @@ impl<'a> RapierBackend<'a> {
             .ok_or_else(|| Failure::Invalid("the scene is not set up (reset first)".into()))
     }
 
-    /// Whether part `k` is at its assembled pose relative to the grounded part.
+    /// The snapshot part `k` was put in place for: the last unless an insertion said otherwise.
+    fn snapshot_of(&self, k: usize) -> usize {
+        self.placed_in
+            .get(&k)
+            .copied()
+            .unwrap_or(self.asm.snapshots.len().saturating_sub(1))
+    }
+
+    /// Whether part `k` is at its assembled pose (in the snapshot it was placed for) relative to
+    /// the grounded part.
     fn at_final(&self, k: usize) -> bool {
         let (Some(w), Some(g)) = (&self.world, self.asm.parts.iter().position(|p| p.grounded))
         else {
@@ -354,7 +387,10 @@ impl<'a> RapierBackend<'a> {
         let (Some(pg), Some(pk)) = (w.pose(g), w.pose(k)) else {
             return false;
         };
-        let want = self.asm.parts[g].pose.inverse() * self.asm.parts[k].pose;
+        let want = match self.snapshot_poses.get(self.snapshot_of(k)) {
+            Some(poses) => poses[g].inverse() * poses[k],
+            None => self.asm.parts[g].pose.inverse() * self.asm.parts[k].pose,
+        };
         let (dp, da) = crate::kinematics::pose_error(&(pg.inverse() * pk), &want);
         dp <= self.options.tolerance.0 && da <= self.options.tolerance.1
     }
@@ -365,7 +401,7 @@ impl<'a> RapierBackend<'a> {
         let (Some(pp), Some(pc)) = (w.pose(parent), w.pose(child)) else {
             return false;
         };
-        let want = self.asm.parts[parent].pose.inverse() * self.asm.parts[child].pose;
+        let want = crate::analyze::relative_in(self.asm, self.snapshot_of(child), child, parent);
         let (dp, da) = crate::kinematics::pose_error(&(pp.inverse() * pc), &want);
         // Twice the placement tolerance: a free part on its parent may settle a little.
         dp <= 2.0 * self.options.tolerance.0 && da <= 2.0 * self.options.tolerance.1
@@ -430,6 +466,11 @@ impl ExecutionBackend for RapierBackend<'_> {
     }
 
     fn execute(&mut self, c: &Command) -> Result<Observation, Failure> {
+        self.snapshot = c
+            .snapshot
+            .as_deref()
+            .and_then(|n| self.asm.snapshots.iter().position(|s| s.name == n))
+            .unwrap_or(self.asm.snapshots.len().saturating_sub(1));
         let start = self.sim_time();
         let result = self.run_skill(c);
         let end = self.sim_time();
@@ -494,6 +535,8 @@ impl RapierBackend<'_> {
         self.links.clear();
         self.inserted.clear();
         self.loosened.clear();
+        self.placed_in.clear();
+        self.kitting = poses.clone();
         for (c, p) in &scene.attached {
             let (Some(&c), Some(&p)) = (self.names.get(c), self.names.get(p)) else {
                 return Err(Failure::Invalid(format!(

@@ -10,13 +10,13 @@ use super::RapierBackend;
 use crate::backend::motion::{ArmModel, CollisionWorld, Held, Obstacle};
 use crate::backend::{Command, Failure};
 use crate::interpret::SkillKind;
-use crate::kinematics::poses::{self, PartFrames};
+use crate::kinematics::poses;
 use crate::kinematics::{pose_error, Ur};
 
 /// Margin of the pre-contact poses around the bounding boxes, metres.
 pub(super) const MARGIN: f64 = 0.03;
 /// Speed (fraction of the limits) of moves in contact or close to it.
-const SLOW: f64 = 0.15;
+pub(super) const SLOW: f64 = 0.15;
 /// A held part moving more than this in the hand counts as a slip, metres. The fixed grasp
 /// joint on the arm's last link gives a few millimetres under fast moves; fine placement
 /// measures the part anyway, so only a part leaving the hand matters.
@@ -25,7 +25,7 @@ const SLIP: f64 = 1e-2;
 /// clear of its neighbours' boxes with the planner's margin even if it sits tilted in the hand.
 const LIFT: f64 = 0.09;
 /// How much wider than the part the pads open to grasp or to let go, metres.
-const RELEASE_CLEARANCE: f64 = 0.03;
+pub(super) const RELEASE_CLEARANCE: f64 = 0.03;
 /// Height of the standby pose above the build point, metres.
 const STANDBY_HEIGHT: f64 = 0.25;
 /// Screw turns are cut into this many steps per turn.
@@ -38,7 +38,7 @@ pub(super) struct CollisionScene {
 }
 
 /// A part's bounding box as a cuboid posed in the part frame.
-fn box_shape(part: &crate::model::Part) -> Option<(Isometry3<f64>, SharedShape)> {
+pub(super) fn box_shape(part: &crate::model::Part) -> Option<(Isometry3<f64>, SharedShape)> {
     let b = part.bounding_box?;
     let half = (b.max - b.min) / 2.0;
     let centre = nalgebra::center(&b.min, &b.max);
@@ -115,12 +115,16 @@ impl RapierBackend<'_> {
         }
         let mut held = Vec::new();
         let Some(w) = &self.world else {
-            // Before the cell is built (choosing kitting turns): the grounded parts in place.
-            for p in self.asm.parts.iter().filter(|p| p.grounded) {
+            // Before the cell is built (choosing kitting turns): the grounded parts, and those
+            // taken as in place, where the current snapshot puts them.
+            for (k, p) in self.asm.parts.iter().enumerate() {
+                if !p.grounded && !self.in_place.contains(&k) {
+                    continue;
+                }
                 if let Some((local, shape)) = box_shape(p) {
                     obstacles.push(Obstacle {
                         label: p.name.clone(),
-                        pose: self.cell.final_pose(p) * local,
+                        pose: self.goal_pose(k) * local,
                         shape,
                     });
                 }
@@ -165,7 +169,7 @@ impl RapierBackend<'_> {
     }
 
     /// The arm carrying part `k`: holding it, or holding a part it is linked to.
-    fn carrier(&self, k: usize) -> Option<usize> {
+    pub(super) fn carrier(&self, k: usize) -> Option<usize> {
         let w = self.world.as_ref()?;
         let mut part = k;
         for _ in 0..self.asm.parts.len() {
@@ -188,7 +192,7 @@ impl RapierBackend<'_> {
         let arm = self.arm(&c.arm)?;
         match c.kind {
             SkillKind::Grasp => self.grasp(arm, self.part(c.part.as_deref())?),
-            SkillKind::Release => self.release(arm),
+            SkillKind::Release => self.release(arm, c.removal),
             SkillKind::Insert | SkillKind::Screw | SkillKind::Shift | SkillKind::Unscrew => {
                 let part = self.part(c.part.as_deref())?;
                 let onto = self.part(c.onto.as_deref())?;
@@ -261,41 +265,6 @@ impl RapierBackend<'_> {
         }
     }
 
-    /// The world pose of `child` assembled on `parent` where `parent` is now.
-    fn target(&self, child: usize, parent: usize) -> Option<Isometry3<f64>> {
-        let pp = self.world.as_ref()?.pose(parent)?;
-        Some(pp * self.relative(child, parent))
-    }
-
-    /// The CAD pose of `child` in `parent`'s frame.
-    fn relative(&self, child: usize, parent: usize) -> Isometry3<f64> {
-        self.asm.parts[parent].pose.inverse() * self.asm.parts[child].pose
-    }
-
-    /// The relation placing `child` on `parent` (the last one, if several snapshots repeat it).
-    fn relation(&self, child: usize, parent: usize) -> Option<usize> {
-        self.asm
-            .relations
-            .iter()
-            .rposition(|r| r.parent == parent && r.child == child)
-    }
-
-    /// The insertion direction of `child` into `parent`, in the world (down if no relation
-    /// names one).
-    fn insertion_axis(&self, child: usize, parent: usize) -> Unit<Vector3<f64>> {
-        let pose = self
-            .world
-            .as_ref()
-            .and_then(|w| w.pose(parent))
-            .unwrap_or_else(Isometry3::identity);
-        match self.relation(child, parent) {
-            Some(r) => Unit::new_normalize(
-                pose.rotation * self.analysis.relations[r].insertion_axis.into_inner(),
-            ),
-            None => -Vector3::z_axis(),
-        }
-    }
-
     /// Grasp: open, go to the pre-contact pose, approach, close until both pads touch, hold;
     /// a part lying in its tray is lifted and carried to the arm's standby pose.
     fn grasp(&mut self, arm: usize, k: usize) -> Result<(), Failure> {
@@ -317,7 +286,7 @@ impl RapierBackend<'_> {
             .map_err(|e| Failure::Unreachable(format!("{name}: {e}")))?;
         let tcp = self.options.gripper.tcp;
         let stroke = self.options.gripper.stroke;
-        let open = (super::grasps::closed_width(&frames) + 2.0 * RELEASE_CLEARANCE).min(stroke);
+        let open = super::grasps::open_width(self, &frames);
         self.world()?.set_opening(arm, open);
         self.move_to(arm, &poses::flange_target(&approach.distant, tcp))?;
         self.move_straight(arm, &poses::flange_target(&approach.exact, tcp), SLOW)?;
@@ -341,9 +310,18 @@ impl RapierBackend<'_> {
         self.settle(0.1)?;
         self.world()?.hold(arm, k);
         self.grasps += 1;
-        let placed = self.at_final(k) || self.links.contains_key(&k);
+        let placed = self.at_final(k)
+            || self.links.contains_key(&k)
+            || self.inserted.iter().any(|(c, _)| *c == k);
         if placed {
-            // Holding a part in place (to screw against it, to shift it): do not lift.
+            // Holding a part in place (to screw against it, to shift it, to take it off): do not
+            // lift; if closing the pads nudged a free part, put it back where it belongs.
+            let parent = self.inserted.iter().find(|(c, _)| *c == k).map(|&(_, p)| p);
+            if let (Some(parent), false) = (parent, self.links.contains_key(&k)) {
+                if let Some(at) = self.target_in(k, parent, self.snapshot_of(k)) {
+                    self.place_precisely(arm, k, &at)?;
+                }
+            }
             return Ok(());
         }
         // The grasp as it is now: closing the pads centres the part between them.
@@ -449,6 +427,7 @@ impl RapierBackend<'_> {
         }
         self.place_precisely(arm, k, &target)?;
         self.inserted.insert((k, onto));
+        self.placed_in.insert(k, self.snapshot);
         self.loosened.remove(&k);
         self.secure(k, onto, kind == SkillKind::Screw)?;
         if kind == SkillKind::Screw {
@@ -490,36 +469,6 @@ impl RapierBackend<'_> {
         Ok(())
     }
 
-    /// The distance of the pre-contact pose from the assembled pose along the insertion axis.
-    fn approach_distance(&self, k: usize, onto: usize) -> f64 {
-        match self.world.as_ref().and_then(|w| w.pose(onto)) {
-            Some(parent_pose) => self.approach_distance_at(k, onto, &parent_pose),
-            None => 0.08,
-        }
-    }
-
-    /// [`Self::approach_distance`] with the parent at `parent_pose`.
-    pub(super) fn approach_distance_at(
-        &self,
-        k: usize,
-        onto: usize,
-        parent_pose: &Isometry3<f64>,
-    ) -> f64 {
-        let Some(r) = self.relation(k, onto) else {
-            return 0.08;
-        };
-        let parent = PartFrames::new(&self.asm.parts[onto], &self.analysis.parts[onto]);
-        let child = PartFrames::new(&self.asm.parts[k], &self.analysis.parts[k]);
-        poses::insert_approach(
-            parent_pose,
-            &parent,
-            &self.analysis.relations[r],
-            &child,
-            MARGIN,
-        )
-        .map_or(0.08, |a| a.distance.min(0.25))
-    }
-
     /// Unscrew: release the screw's joint and turn it back one turn, rising one pitch; it stays
     /// in the hand and is seated loosely on its parent.
     fn unscrew(&mut self, arm: usize, k: usize, onto: usize) -> Result<(), Failure> {
@@ -558,87 +507,5 @@ impl RapierBackend<'_> {
             path.push(self.ik(arm, &pose, &last)?);
         }
         self.follow_smooth(arm, &path, SLOW)
-    }
-
-    /// Release: open, let go, check that an unsecured part stays put, back off and go home.
-    fn release(&mut self, arm: usize) -> Result<(), Failure> {
-        let stroke = self.options.gripper.stroke;
-        // Where the part is as the hand lets go: the reference for whether it stays put.
-        let part = self.world()?.held(arm);
-        self.released_at = part.and_then(|k| Some((k, self.world.as_ref()?.pose(k)?)));
-        self.world()?.let_go(arm);
-        if let Some(k) = part {
-            self.settle_on_release(arm, k)?;
-            self.released_at = self.world.as_ref().and_then(|w| Some((k, w.pose(k)?)));
-        }
-        // Open gently, a few millimetres at a time: snapping the pads open kicks a free part.
-        // Only a little wider than the part: a fully open gripper pushes its neighbours away.
-        let mut opening = self.world()?.opening(arm).unwrap_or(0.0);
-        let wide = (opening + RELEASE_CLEARANCE).min(stroke);
-        while opening < wide {
-            opening = (opening + 0.004).min(wide);
-            self.world()?.set_opening(arm, opening);
-            self.settle(0.02)?;
-        }
-        self.settle(0.3)?;
-        if let Some((k, before)) = self.released_at {
-            let after = self.world()?.pose(k).unwrap_or(before);
-            let moved = pose_error(&before, &after).0;
-            if moved > 1e-3 {
-                self.findings.push(format!(
-                    "{} moved {:.1} mm after the {} arm let go of it{}",
-                    self.asm.parts[k].name,
-                    moved * 1e3,
-                    self.arms[arm].name,
-                    if self.links.contains_key(&k) {
-                        ""
-                    } else {
-                        " (nothing secures it)"
-                    }
-                ));
-            }
-        }
-        self.back_off(arm)?;
-        let home = self.arms[arm].home;
-        self.move_joints(arm, &home)
-    }
-
-    /// A free part inserted on its parent can shift as the hand lets go (the arm stops pressing
-    /// it): with the pads still closed, measure the shift; while it is more than half the
-    /// tolerance, grip again, place it that much the other way, and let go again (twice at most).
-    fn settle_on_release(&mut self, arm: usize, k: usize) -> Result<(), Failure> {
-        let Some(&(_, parent)) = self.inserted.iter().find(|(c, _)| *c == k) else {
-            return Ok(());
-        };
-        if self.links.contains_key(&k) {
-            return Ok(());
-        }
-        let mut aim = Translation3::identity();
-        for _ in 0..2 {
-            self.settle(0.2)?;
-            let (Some(target), Some(seen)) = (self.target(k, parent), self.world()?.pose(k)) else {
-                return Ok(());
-            };
-            let shift = seen.translation.vector - target.translation.vector;
-            if shift.norm() <= self.options.tolerance.0 / 2.0
-                || self.world()?.pad_contacts(arm, k) != [true, true]
-            {
-                return Ok(());
-            }
-            aim = Translation3::from(-shift) * aim;
-            self.world()?.hold(arm, k);
-            self.place_precisely(arm, k, &(aim * target))?;
-            self.world()?.let_go(arm);
-        }
-        self.settle(0.2)
-    }
-
-    /// Backs the gripper off along its approach axis (flange −Z) by a few centimetres.
-    fn back_off(&mut self, arm: usize) -> Result<(), Failure> {
-        let back = self.flange_commanded(arm) * Translation3::new(0.0, 0.0, -0.06);
-        match self.move_straight(arm, &back, SLOW) {
-            Err(Failure::Unreachable(_)) => Ok(()),
-            other => other,
-        }
     }
 }

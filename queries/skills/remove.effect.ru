@@ -1,0 +1,14 @@
+# Taking ?target off and putting it on the table: ?arm lets go, and the part is no longer in
+# place, attached, secured or loosened.
+PREFIX fa: <https://flexasm.org/ontology/assembly_base#>
+DELETE { GRAPH ?world { ?arm fa:holds ?target . ?target ?p ?o } }
+WHERE {
+  VALUES (?world ?asm ?arm ?target ?other) { $BINDINGS }
+  GRAPH ?world {
+    ?arm fa:holds ?target .
+    OPTIONAL {
+      ?target ?p ?o .
+      VALUES ?p { fa:isPlaced fa:attachedTo fa:isSecured fa:isLoosened }
+    }
+  }
+}

@@ -1,0 +1,163 @@
+//! Where a part goes and how it gets there: its assembled pose on its parent in the current
+//! snapshot (measured parent, stacked free parts kept true to the grounded part), the relation
+//! and insertion axis that place it, and the distance of the pre-contact pose (Eq. 7.4–7.8).
+
+use nalgebra::{Isometry3, Translation3, Unit, Vector3};
+use rapier3d::prelude::SharedShape;
+
+use super::skills::{box_shape, MARGIN};
+use super::RapierBackend;
+use crate::backend::motion::to_parry;
+use crate::kinematics::poses::{self, PartFrames};
+
+impl RapierBackend<'_> {
+    /// Where part `k` goes in the world: its pose in the current command's snapshot.
+    pub(super) fn goal_pose(&self, k: usize) -> Isometry3<f64> {
+        let pose = self
+            .snapshot_poses
+            .get(self.snapshot)
+            .map_or(self.asm.parts[k].pose, |poses| poses[k]);
+        self.cell.assembly_location * pose
+    }
+
+    /// The world pose of `child` assembled on `parent` where `parent` is now. A part that only
+    /// rests on a placed parent (no tight fit) is put, across the insertion axis, where it
+    /// belongs relative to the grounded part, so that the small offsets of a stack of free
+    /// parts do not add up (at most 2 mm of correction; along the axis it sits on the parent).
+    pub(super) fn target(&self, child: usize, parent: usize) -> Option<Isometry3<f64>> {
+        self.target_in(child, parent, self.snapshot)
+    }
+
+    /// [`Self::target`] in snapshot `s`.
+    pub(super) fn target_in(
+        &self,
+        child: usize,
+        parent: usize,
+        s: usize,
+    ) -> Option<Isometry3<f64>> {
+        let w = self.world.as_ref()?;
+        let on_parent = w.pose(parent)? * crate::analyze::relative_in(self.asm, s, child, parent);
+        let g = self.asm.parts.iter().position(|p| p.grounded)?;
+        if self.carrier(parent).is_some() || w.is_filtered(child, parent) || parent == g {
+            return Some(on_parent);
+        }
+        let poses = self.snapshot_poses.get(s)?;
+        let belongs = w.pose(g)? * poses[g].inverse() * poses[child];
+        let axis = self.insertion_axis(child, parent).into_inner();
+        let d = belongs.translation.vector - on_parent.translation.vector;
+        let across = d - axis * axis.dot(&d);
+        if across.norm() > 2e-3 {
+            return Some(on_parent);
+        }
+        Some(Translation3::from(across) * on_parent)
+    }
+
+    /// The pose of `child` in `parent`'s frame in the current command's snapshot.
+    pub(super) fn relative(&self, child: usize, parent: usize) -> Isometry3<f64> {
+        crate::analyze::relative_in(self.asm, self.snapshot, child, parent)
+    }
+
+    /// The relation placing `child` on `parent`: the current snapshot's, else the last one.
+    pub(super) fn relation(&self, child: usize, parent: usize) -> Option<usize> {
+        let pair = |r: &usize| {
+            let r = &self.asm.relations[*r];
+            r.parent == parent && r.child == child
+        };
+        self.asm
+            .snapshots
+            .get(self.snapshot)
+            .and_then(|s| s.relations.iter().copied().find(pair))
+            .or_else(|| (0..self.asm.relations.len()).rev().find(pair))
+    }
+
+    /// The insertion direction of `child` into `parent`, in the world (down if no relation
+    /// names one).
+    pub(super) fn insertion_axis(&self, child: usize, parent: usize) -> Unit<Vector3<f64>> {
+        let pose = self
+            .world
+            .as_ref()
+            .and_then(|w| w.pose(parent))
+            .unwrap_or_else(Isometry3::identity);
+        match self.relation(child, parent) {
+            Some(r) => Unit::new_normalize(
+                pose.rotation * self.analysis.relations[r].insertion_axis.into_inner(),
+            ),
+            None => -Vector3::z_axis(),
+        }
+    }
+
+    /// The distance of the pre-contact pose from the assembled pose along the insertion axis.
+    /// Past the parent's box (Eq. 7.4–7.8), and further while the part's box there is within
+    /// the planner's reach of another part's box as it lies now (a neighbour flush with the
+    /// place, as in the block world), at most 0.25 m.
+    pub(super) fn approach_distance(&self, k: usize, onto: usize) -> f64 {
+        match self.target(k, onto) {
+            Some(target) => self.approach_distance_from(k, onto, &target),
+            None => 0.08,
+        }
+    }
+
+    /// [`Self::approach_distance`] for `k` at `target` (world) on `onto`.
+    pub(super) fn approach_distance_from(
+        &self,
+        k: usize,
+        onto: usize,
+        target: &Isometry3<f64>,
+    ) -> f64 {
+        let Some(w) = self.world.as_ref() else {
+            return 0.08;
+        };
+        let Some(parent_pose) = w.pose(onto) else {
+            return 0.08;
+        };
+        let mut distance = self.approach_distance_at(k, onto, &parent_pose);
+        let (Some((local, shape)), axis) = (
+            box_shape(&self.asm.parts[k]),
+            self.insertion_axis(k, onto).into_inner(),
+        ) else {
+            return distance;
+        };
+        let carried: Vec<usize> = (0..self.asm.parts.len())
+            .filter(|&j| j == k || j == onto || self.carrier(j).is_some())
+            .collect();
+        let neighbours: Vec<(Isometry3<f64>, SharedShape)> = (0..self.asm.parts.len())
+            .filter(|j| !carried.contains(j))
+            .filter_map(|j| {
+                let (l, s) = box_shape(&self.asm.parts[j])?;
+                Some((w.pose(j)? * l, s))
+            })
+            .collect();
+        let near = |d: f64| {
+            let at = to_parry(&(Translation3::from(-axis * d) * target * local));
+            neighbours.iter().any(|(pose, s)| {
+                rapier3d::parry::query::distance(&at, &*shape, &to_parry(pose), &**s)
+                    .is_ok_and(|gap| f64::from(gap.distance) < 0.01)
+            })
+        };
+        while distance < 0.25 && near(distance) {
+            distance += 0.01;
+        }
+        distance.min(0.25)
+    }
+
+    /// [`Self::approach_distance`] with the parent at `parent_pose`.
+    pub(super) fn approach_distance_at(
+        &self,
+        k: usize,
+        onto: usize,
+        parent_pose: &Isometry3<f64>,
+    ) -> f64 {
+        let Some(r) = self.relation(k, onto) else {
+            return 0.08;
+        };
+        let parent = PartFrames::new(&self.asm.parts[onto], &self.analysis.parts[onto]);
+        let child = PartFrames::new(&self.asm.parts[k], &self.analysis.parts[k]);
+        // The child where the current snapshot puts it (not always its CAD place).
+        let relation = crate::analyze::RelationGeometry {
+            transform: self.relative(k, onto),
+            ..self.analysis.relations[r].clone()
+        };
+        poses::insert_approach(parent_pose, &parent, &relation, &child, MARGIN)
+            .map_or(0.08, |a| a.distance.min(0.25))
+    }
+}

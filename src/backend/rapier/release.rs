@@ -1,0 +1,152 @@
+//! Letting go: Release as physics, with the part checked for staying put, and the removal of a
+//! part from the assembly (the block world's undo) back onto the table.
+
+use nalgebra::{Isometry3, Translation3};
+
+use super::skills::{RELEASE_CLEARANCE, SLOW};
+use super::RapierBackend;
+use crate::backend::Failure;
+use crate::kinematics::pose_error;
+
+/// How far above the table a part taken off the assembly is let go, metres.
+const SET_DOWN: f64 = 5e-4;
+/// How high above its place on the table a part is carried before it is lowered, metres.
+const ABOVE: f64 = 0.06;
+
+impl RapierBackend<'_> {
+    /// Release: open, let go, check that an unsecured part stays put, back off and go home. A
+    /// removal first takes the part off the assembly and sets it down where it was kitted.
+    pub(super) fn release(&mut self, arm: usize, removal: bool) -> Result<(), Failure> {
+        let stroke = self.options.gripper.stroke;
+        let part = self.world()?.held(arm);
+        if let (true, Some(k)) = (removal, part) {
+            self.put_back(arm, k)?;
+        }
+        // Where the part is as the hand lets go: the reference for whether it stays put.
+        self.released_at = part.and_then(|k| Some((k, self.world.as_ref()?.pose(k)?)));
+        self.ease_grip(arm)?;
+        self.world()?.let_go(arm);
+        if let Some(k) = part {
+            self.settle_on_release(arm, k)?;
+            self.released_at = self.world.as_ref().and_then(|w| Some((k, w.pose(k)?)));
+        }
+        // Open gently, a few millimetres at a time: snapping the pads open kicks a free part.
+        // Only a little wider than the part: a fully open gripper pushes its neighbours away.
+        let mut opening = self.world()?.opening(arm).unwrap_or(0.0);
+        let wide = (opening + RELEASE_CLEARANCE).min(stroke);
+        while opening < wide {
+            opening = (opening + 0.004).min(wide);
+            self.world()?.set_opening(arm, opening);
+            self.settle(0.02)?;
+        }
+        self.settle(0.3)?;
+        if let Some((k, before)) = self.released_at {
+            let after = self.world()?.pose(k).unwrap_or(before);
+            let moved = pose_error(&before, &after).0;
+            if moved > 1e-3 {
+                self.findings.push(format!(
+                    "{} moved {:.1} mm after the {} arm let go of it{}",
+                    self.asm.parts[k].name,
+                    moved * 1e3,
+                    self.arms[arm].name,
+                    if self.links.contains_key(&k) {
+                        ""
+                    } else {
+                        " (nothing secures it)"
+                    }
+                ));
+            }
+        }
+        self.back_off(arm)?;
+        let home = self.arms[arm].home;
+        self.move_joints(arm, &home)
+    }
+
+    /// A free part inserted on its parent can shift as the hand lets go (the arm stops pressing
+    /// it): with the pads still closed, measure the shift; while it is more than half the
+    /// tolerance, grip again, place it that much the other way, and let go again (twice at most).
+    fn settle_on_release(&mut self, arm: usize, k: usize) -> Result<(), Failure> {
+        let Some(&(_, parent)) = self.inserted.iter().find(|(c, _)| *c == k) else {
+            return Ok(());
+        };
+        if self.links.contains_key(&k) {
+            return Ok(());
+        }
+        let mut aim = Translation3::identity();
+        for _ in 0..2 {
+            self.settle(0.2)?;
+            let (Some(target), Some(seen)) = (self.target(k, parent), self.world()?.pose(k)) else {
+                return Ok(());
+            };
+            let shift = seen.translation.vector - target.translation.vector;
+            if shift.norm() <= self.options.tolerance.0 / 2.0
+                || self.world()?.pad_contacts(arm, k) != [true, true]
+            {
+                return Ok(());
+            }
+            aim = Translation3::from(-shift) * aim;
+            self.world()?.hold(arm, k);
+            self.place_precisely(arm, k, &(aim * target))?;
+            self.ease_grip(arm)?;
+            self.world()?.let_go(arm);
+        }
+        self.settle(0.2)
+    }
+
+    /// Stops the pads squeezing (their motors held where they are) before the grasp joint goes:
+    /// a free part let go under the full grip force is levered over by any asymmetry of it.
+    fn ease_grip(&mut self, arm: usize) -> Result<(), Failure> {
+        if let Some(opening) = self.world()?.opening(arm) {
+            self.world()?.set_opening(arm, opening);
+            self.settle(0.05)?;
+        }
+        Ok(())
+    }
+
+    /// Backs the gripper off along its approach axis (flange −Z) by a few centimetres.
+    pub(super) fn back_off(&mut self, arm: usize) -> Result<(), Failure> {
+        let back = self.flange_commanded(arm) * Translation3::new(0.0, 0.0, -0.06);
+        match self.move_straight(arm, &back, SLOW) {
+            Err(Failure::Unreachable(_)) => Ok(()),
+            other => other,
+        }
+    }
+
+    /// Takes held part `k` off the assembly: out of its parent the way it went in (clear of
+    /// the bounding boxes), then over the place it was kitted and down onto the table, turned as
+    /// it is in the hand. It is no longer inserted, linked or placed.
+    fn put_back(&mut self, arm: usize, k: usize) -> Result<(), Failure> {
+        if let Some((_, joint)) = self.links.remove(&k) {
+            self.world()?.detach(joint);
+        }
+        if let Some(&(_, parent)) = self.inserted.iter().find(|(c, _)| *c == k) {
+            // Out the way it went in: the relation of the snapshot it was placed for.
+            let placed_for = self.snapshot_of(k);
+            let now = std::mem::replace(&mut self.snapshot, placed_for);
+            let axis = self.insertion_axis(k, parent).into_inner();
+            let here = self.world()?.pose(k).unwrap_or_else(Isometry3::identity);
+            let out = self.approach_distance_from(k, parent, &here);
+            self.snapshot = now;
+            let flange = Translation3::from(-axis * out) * self.flange_commanded(arm);
+            self.move_straight(arm, &flange, SLOW)?;
+        }
+        self.inserted.retain(|(c, _)| *c != k);
+        self.placed_in.remove(&k);
+        let name = self.asm.parts[k].name.clone();
+        let seen = self
+            .world()?
+            .pose(k)
+            .ok_or_else(|| Failure::Invalid(format!("{name} has no geometry to set down")))?;
+        let slot = *self
+            .kitting
+            .get(k)
+            .ok_or_else(|| Failure::Invalid(format!("{name} has no kitting pose")))?;
+        let in_hand = self.flange_measured(arm).inverse() * seen;
+        let rest = self
+            .cell
+            .put_back(&self.asm.parts[k], &slot, &seen.rotation, SET_DOWN);
+        let above = Translation3::new(0.0, 0.0, ABOVE) * rest;
+        self.move_to(arm, &(above * in_hand.inverse()))?;
+        self.move_straight(arm, &(rest * in_hand.inverse()), SLOW)
+    }
+}
