@@ -103,6 +103,41 @@ fn an_insertion_lands_within_a_millimetre_and_a_degree() {
     assert!(angle < 1f64.to_radians(), "{angle} rad");
 }
 
+/// The block world's first tower in physics and its top block taken off again (skills 1–23):
+/// every insertion within tolerance, the removed block back on the table, off the assembly
+/// (≈ 185 simulated seconds, a quarter of a minute in a debug build).
+#[test]
+fn the_block_world_tower_is_built_and_its_top_block_taken_off() {
+    let (kb, graph, loaded, seq) = prepared("thesis/blockworld.json", 23);
+    let mut backend = backend(&loaded, &seq, RapierOptions::default());
+    let report = dispatch(&kb, &graph, &seq, &mut backend).unwrap();
+    let outcomes: Vec<&str> = backend
+        .outcomes
+        .iter()
+        .map(|o| o.outcome.as_str())
+        .collect();
+    assert!(report.stop.is_none(), "{:?} {outcomes:?}", report.stop);
+    assert_eq!(report.records.len(), 23);
+    let asm = &loaded.assembly;
+    let i = asm.parts.iter().position(|p| p.name == "I:1").unwrap();
+    let parts = backend.part_outcomes();
+    // I rests on the table (its centre half its 40 mm height above it), far from its place.
+    let replay = backend.replay();
+    let last = replay.frames.last().expect("frames recorded");
+    let at = replay.bodies.iter().position(|b| b == "I:1").unwrap();
+    let z = last.poses[at][2];
+    assert!((z - 0.02).abs() < 2e-3, "I:1 at z = {z} m");
+    assert!(
+        parts[i].position_error_mm.unwrap() > 100.0,
+        "{:?}",
+        parts[i]
+    );
+    for s in backend.outcomes.iter().filter(|o| o.kind == "Insert") {
+        let (p, a) = (s.position_error_mm.unwrap(), s.angle_error_deg.unwrap());
+        assert!(p < 1.0 && a < 1.0, "{s:?}");
+    }
+}
+
 #[test]
 fn a_forced_slip_is_recovered_by_grasping_again() {
     let options = RapierOptions {
