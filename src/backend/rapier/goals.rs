@@ -59,15 +59,25 @@ impl RapierBackend<'_> {
 
     /// The relation placing `child` on `parent`: the current snapshot's, else the last one.
     pub(super) fn relation(&self, child: usize, parent: usize) -> Option<usize> {
-        let pair = |r: &usize| {
-            let r = &self.asm.relations[*r];
-            r.parent == parent && r.child == child
-        };
+        self.relation_of(|r| r.parent == parent && r.child == child)
+    }
+
+    /// The first relation of the current snapshot that `pick` accepts, else the last of the
+    /// model's relations that it accepts.
+    pub(super) fn relation_of(
+        &self,
+        pick: impl Fn(&crate::model::Relation) -> bool,
+    ) -> Option<usize> {
         self.asm
             .snapshots
             .get(self.snapshot)
-            .and_then(|s| s.relations.iter().copied().find(pair))
-            .or_else(|| (0..self.asm.relations.len()).rev().find(pair))
+            .and_then(|s| {
+                s.relations
+                    .iter()
+                    .copied()
+                    .find(|&r| pick(&self.asm.relations[r]))
+            })
+            .or_else(|| self.asm.relations.iter().rposition(&pick))
     }
 
     /// The insertion direction of `child` into `parent`, in the world (down if no relation

@@ -84,15 +84,16 @@ fn box_grasps(
     out
 }
 
-/// How naturally an arm standing at `base` holds a part with its end effector at `e`: the
-/// approach (the end effector's X) pointing away from the base (reaching out, not back
-/// towards itself), and even more, pointing down (a part set down from above is pressed onto
-/// its seat, and the wrist stays clear of the parts beside it). Callers subtract the closed
-/// width (metres): between equals, the narrower grip holds steadier.
-fn naturalness(e: &Isometry3<f64>, base: &Vector3<f64>) -> f64 {
+/// How naturally an arm standing at `base` holds a part at `pose` with grasp `f`: the approach
+/// (the end effector's X) pointing down most (a part set down from above is pressed onto its
+/// seat, and the wrist stays clear of the parts beside it), then away from the base (reaching
+/// out, not back towards itself), then the narrower grip (closed width in metres: it holds
+/// steadier).
+fn naturalness(pose: &Isometry3<f64>, f: &PartFrames, base: &Vector3<f64>) -> f64 {
+    let e = poses::grasp_target(pose, f);
     let approach = e.rotation * Vector3::x();
     let towards = (e.translation.vector - base).normalize();
-    approach.dot(&towards) + 1.5 * approach.dot(&-Vector3::z())
+    approach.dot(&towards) + 1.5 * approach.dot(&-Vector3::z()) - closed_width(f)
 }
 
 /// How wide the pads open to take a part with `f` (and to let it go).
@@ -113,17 +114,7 @@ impl RapierBackend<'_> {
     /// Where part `k` will be at the pre-contact pose of its insertion, its parent at its final
     /// pose: its final pose moved back along the insertion axis by the approach distance.
     fn insertion_distant(&self, k: usize) -> Option<Isometry3<f64>> {
-        let r = self
-            .asm
-            .snapshots
-            .get(self.snapshot)
-            .and_then(|s| {
-                s.relations
-                    .iter()
-                    .copied()
-                    .find(|&r| self.asm.relations[r].child == k)
-            })
-            .or_else(|| self.asm.relations.iter().rposition(|r| r.child == k))?;
+        let r = self.relation_of(|r| r.child == k)?;
         let parent = self.asm.relations[r].parent;
         let axis = self.goal_pose(parent).rotation
             * self.analysis.relations[r].insertion_axis.into_inner();
@@ -184,8 +175,7 @@ impl RapierBackend<'_> {
             if !self.fits_final(arm, k, &f) {
                 continue;
             }
-            let score =
-                naturalness(&poses::grasp_target(&final_pose, &f), &base) - closed_width(&f);
+            let score = naturalness(&final_pose, &f, &base);
             if best.as_ref().is_none_or(|(s, _)| score > *s + 1e-9) {
                 best = Some((score, g));
             }
@@ -256,9 +246,7 @@ impl RapierBackend<'_> {
         // How naturally the arm holds the part at its final pose: the gripper pointing away
         // from the arm's base (reaching out, not back towards itself).
         let base = self.arms[arm].base.translation.vector;
-        let outward = |f: &PartFrames| {
-            naturalness(&poses::grasp_target(&final_pose, f), &base) - closed_width(f)
-        };
+        let outward = |f: &PartFrames| naturalness(&final_pose, f, &base);
         let mut fallback = None;
         let mut best: Option<(f64, PartFrames)> = None;
         for g in self.grasp_candidates(k) {
