@@ -19,7 +19,8 @@ fn fixture(name: &str) -> PathBuf {
         .join(name)
 }
 
-/// Imports, plans and interprets `name`; keeps the first `skills` skills.
+/// Imports, plans and interprets `name`; keeps the first `skills` skills (and the whole
+/// sequence, which the backend is built for: the kitting scene looks ahead to every insertion).
 fn prepared(
     name: &str,
     skills: usize,
@@ -27,6 +28,7 @@ fn prepared(
     KnowledgeBase,
     oxigraph::model::NamedNode,
     LoadedDocument,
+    SkillSequence,
     SkillSequence,
 ) {
     let kb = KnowledgeBase::new().unwrap();
@@ -37,10 +39,11 @@ fn prepared(
         .unwrap();
     let graph = kb.resolve_assembly(&summary.graph).unwrap();
     flexasm::plan::plan_assembly(&kb, &graph).unwrap();
-    let (mut seq, _) =
+    let (full, _) =
         flexasm::interpret::interpret_checked(&kb, &graph, &Cell::with_arms(2)).unwrap();
+    let mut seq = full.clone();
     seq.skills.truncate(skills);
-    (kb, graph, loaded, seq)
+    (kb, graph, loaded, seq, full)
 }
 
 /// The rapier backend for a prepared fixture.
@@ -54,8 +57,8 @@ fn backend<'a>(
 
 /// Runs the first `skills` skills of `name` in physics.
 fn run(name: &str, skills: usize, options: RapierOptions) -> (Report, Vec<String>, f64) {
-    let (kb, graph, loaded, seq) = prepared(name, skills);
-    let mut backend = backend(&loaded, &seq, options);
+    let (kb, graph, loaded, seq, full) = prepared(name, skills);
+    let mut backend = backend(&loaded, &full, options);
     let report = dispatch(&kb, &graph, &seq, &mut backend).unwrap();
     let outcomes = backend.outcomes.iter().map(|o| o.outcome.clone()).collect();
     (report, outcomes, backend.sim_time())
@@ -71,8 +74,8 @@ fn each_fixture_s_first_grasp_holds_its_part_in_physics() {
         "thesis/clutch_outer.json",
         "o2ac/peg_board",
     ] {
-        let (kb, graph, loaded, seq) = prepared(name, 1);
-        let mut backend = backend(&loaded, &seq, RapierOptions::default());
+        let (kb, graph, loaded, seq, full) = prepared(name, 1);
+        let mut backend = backend(&loaded, &full, RapierOptions::default());
         let report = dispatch(&kb, &graph, &seq, &mut backend).unwrap();
         assert!(report.stop.is_none(), "{name}: {:?}", report.stop);
         let first = &backend.outcomes[0];
@@ -108,8 +111,8 @@ fn an_insertion_lands_within_a_millimetre_and_a_degree() {
 /// (≈ 185 simulated seconds, a quarter of a minute in a debug build).
 #[test]
 fn the_block_world_tower_is_built_and_its_top_block_taken_off() {
-    let (kb, graph, loaded, seq) = prepared("thesis/blockworld.json", 23);
-    let mut backend = backend(&loaded, &seq, RapierOptions::default());
+    let (kb, graph, loaded, seq, full) = prepared("thesis/blockworld.json", 23);
+    let mut backend = backend(&loaded, &full, RapierOptions::default());
     let report = dispatch(&kb, &graph, &seq, &mut backend).unwrap();
     let outcomes: Vec<&str> = backend
         .outcomes
@@ -136,6 +139,26 @@ fn the_block_world_tower_is_built_and_its_top_block_taken_off() {
         let (p, a) = (s.position_error_mm.unwrap(), s.angle_error_deg.unwrap());
         assert!(p < 1.0 && a < 1.0, "{s:?}");
     }
+}
+
+/// The whole block world in physics: the first tower built, taken apart onto the table and
+/// the second built, every block within 1 mm and 1° of its CAD pose relative to the grounded
+/// part, none moving after it was let go (≈ 400 simulated seconds).
+#[test]
+fn the_block_world_assembles_completely_in_physics() {
+    let (kb, graph, loaded, seq, full) = prepared("thesis/blockworld.json", usize::MAX);
+    let mut backend = backend(&loaded, &full, RapierOptions::default());
+    let report = dispatch(&kb, &graph, &seq, &mut backend).unwrap();
+    assert!(report.stop.is_none(), "{:?}", report.stop);
+    assert_eq!(report.records.len(), 51);
+    let run = backend.report(&report, 1.0);
+    assert!(run.complete && run.assembled, "{:?}", run.parts);
+    assert_eq!(run.parts_within_tolerance, 9);
+    assert!(
+        !run.findings.iter().any(|f| f.contains("after the")),
+        "{:?}",
+        run.findings
+    );
 }
 
 #[test]
@@ -166,8 +189,8 @@ fn kitting_noise_moves_parts_and_the_grasp_follows_them() {
 
 #[test]
 fn the_execution_log_with_pose_errors_reaches_the_store() {
-    let (kb, graph, loaded, seq) = prepared("thesis/blockworld.json", 2);
-    let mut backend = backend(&loaded, &seq, RapierOptions::default());
+    let (kb, graph, loaded, seq, full) = prepared("thesis/blockworld.json", 2);
+    let mut backend = backend(&loaded, &full, RapierOptions::default());
     dispatch(&kb, &graph, &seq, &mut backend).unwrap();
     let q = "PREFIX fa: <https://flexasm.org/ontology/assembly_base#>
         SELECT ?e ?b WHERE { ?r a fa:ExecutionRecord ; fa:backendName ?b ; fa:positionError ?e }";
@@ -191,7 +214,7 @@ fn the_execution_log_with_pose_errors_reaches_the_store() {
 
 #[test]
 fn a_cell_too_small_for_the_kitting_scene_is_refused_with_the_parts_named() {
-    let (kb, graph, loaded, seq) = prepared("thesis/switch.json", 1);
+    let (kb, graph, loaded, seq, full) = prepared("thesis/switch.json", 1);
     let cell = flexasm::backend::workcell::Workcell {
         table: [0.3, 0.3],
         ..flexasm::backend::workcell::Workcell::for_assembly(&loaded.assembly)
@@ -200,7 +223,7 @@ fn a_cell_too_small_for_the_kitting_scene_is_refused_with_the_parts_named() {
         workcell: Some(cell),
         ..RapierOptions::default()
     };
-    let mut backend = backend(&loaded, &seq, options);
+    let mut backend = backend(&loaded, &full, options);
     let err = dispatch(&kb, &graph, &seq, &mut backend)
         .unwrap_err()
         .to_string();

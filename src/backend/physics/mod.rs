@@ -26,6 +26,8 @@ use crate::model::{Assembly, Shape};
 
 /// Simulation step, seconds.
 pub const DT: f64 = 1.0 / 240.0;
+/// Natural frequency of contacts between moving bodies, hertz (twice that against fixed ones).
+const CONTACT_FREQUENCY: f64 = 120.0;
 
 /// Linear damping of parts, 1/s.
 const PART_LINEAR_DAMPING: f32 = 0.5;
@@ -199,6 +201,17 @@ impl CellWorld {
         world.gravity = Vector::new(0.0, 0.0, -9.81);
         world.integration_parameters.dt = DT as f32;
         world.integration_parameters.length_unit = 0.01;
+        // Stiffer contacts than rapier's (30 Hz between moving bodies, 60 Hz against fixed
+        // ones): at those, a stack of three 45 g blocks settles 0.5–1 mm into itself, as much as
+        // the placement tolerance.
+        world
+            .integration_parameters
+            .contact_softness
+            .natural_frequency = CONTACT_FREQUENCY as f32;
+        world
+            .integration_parameters
+            .static_contact_softness
+            .natural_frequency = 2.0 * CONTACT_FREQUENCY as f32;
         let table = world.bodies.insert(RigidBodyBuilder::fixed().pose(to_pose(
             &Isometry3::translation(0.0, 0.0, -cell.table_thickness / 2.0),
         )));

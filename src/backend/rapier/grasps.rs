@@ -229,14 +229,21 @@ impl RapierBackend<'_> {
         };
         // Now: the pre-contact pose, and the grasp pose with the pads open around the part (the
         // straight approach between them is the grasp's own sweep; open pads must not land on
-        // the part's neighbours in the tray).
+        // the part's neighbours in the tray). The pads end at the grasp point, above the table,
+        // so the table is left out there (a thin part's grasp point is within the planner's
+        // margin of it).
         let now = |f: &PartFrames| {
             poses::grasp_approach(pose, f, super::skills::MARGIN).is_ok_and(|a| {
                 let distant = poses::flange_target(&a.distant, tcp);
                 let exact = poses::flange_target(&a.exact, tcp);
                 self.ik_free(arm, &distant, &[p.name.as_str()]).is_ok()
                     && self
-                        .ik_free_opening(arm, &exact, &[p.name.as_str()], Some(open_width(self, f)))
+                        .ik_free_opening(
+                            arm,
+                            &exact,
+                            &[p.name.as_str(), "table"],
+                            Some(open_width(self, f)),
+                        )
                         .is_ok()
             })
         };
