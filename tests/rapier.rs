@@ -161,6 +161,23 @@ fn the_block_world_assembles_completely_in_physics() {
     );
 }
 
+/// The peg board's plan holds the peg (left arm) while the right arm puts the cap on it; the
+/// look-ahead finds that no grasp of the peg leaves the right arm room and says so.
+#[test]
+fn a_held_part_that_leaves_the_other_arm_no_room_is_reported() {
+    let (kb, graph, loaded, seq, full) = prepared("o2ac/peg_board", 1);
+    let mut backend = backend(&loaded, &full, RapierOptions::default());
+    let report = dispatch(&kb, &graph, &seq, &mut backend).unwrap();
+    assert!(report.stop.is_none(), "{:?}", report.stop);
+    assert!(
+        backend.findings.iter().any(|f| f.starts_with(
+            "look-ahead: no grasp of peg:1 by the left arm leaves the right arm room to put cap:1"
+        )),
+        "{:?}",
+        backend.findings
+    );
+}
+
 #[test]
 fn a_forced_slip_is_recovered_by_grasping_again() {
     let options = RapierOptions {

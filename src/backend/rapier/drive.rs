@@ -185,7 +185,12 @@ impl RapierBackend<'_> {
     ) -> Result<Joints, Failure> {
         let preferred = self.ik(arm, flange, &self.arms[arm].q)?;
         let scene = self.collision_scene(arm, opening);
-        let others: Vec<Joints> = self.arms.iter().map(|a| a.q).collect();
+        let mut others: Vec<Joints> = self.arms.iter().map(|a| a.q).collect();
+        if let Some((i, q)) = self.hypothesis.get() {
+            if let Some(o) = others.get_mut(i).filter(|_| i != arm) {
+                *o = q;
+            }
+        }
         let free = |q: &Joints| scene.world.check(arm, q, &others, &scene.held, ignore);
         let first_hit = match free(&preferred) {
             Ok(()) => return Ok(preferred),

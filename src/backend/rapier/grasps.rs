@@ -42,6 +42,42 @@ fn symmetries(shape: Option<&Shape>) -> Vec<Isometry3<f64>> {
         .collect()
 }
 
+/// Grasps synthesised from the side of a cylinder (axis along Z of `centre`, in the part
+/// frame): approaching radially from four sides, the pads closing across the diameter, the tool
+/// centre point `depth` inside the surface (at the axis for a thin one), at the middle and,
+/// where the pads (`half_width` either side) fit, near either end.
+fn side_grasps(
+    centre: &Isometry3<f64>,
+    radius: f64,
+    height: f64,
+    half_width: f64,
+    depth: f64,
+) -> Vec<Isometry3<f64>> {
+    let along = height / 2.0 - half_width;
+    let heights: Vec<f64> = if along > 1e-3 {
+        vec![0.0, along, -along]
+    } else {
+        vec![0.0]
+    };
+    let mut out = Vec::new();
+    for k in 0..4 {
+        let a = k as f64 * FRAC_PI_2;
+        // The gripper comes from +Z of the grasp frame: Z points out of the side.
+        let z = Vector3::new(a.cos(), a.sin(), 0.0);
+        let x = Vector3::z().cross(&z);
+        let y = z.cross(&x);
+        let rotation =
+            UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_basis_unchecked(&[
+                x, y, z,
+            ]));
+        for &u in &heights {
+            let at = z * (radius - depth).max(0.0) + Vector3::z() * u;
+            out.push(centre * Isometry3::from_parts(Translation3::from(at), rotation));
+        }
+    }
+    out
+}
+
 /// The gripper's opening when closed on a part held with `f`: the part's width along the
 /// grasp's X axis (its bounding box).
 pub(super) fn closed_width(f: &PartFrames) -> f64 {
@@ -96,6 +132,15 @@ fn naturalness(pose: &Isometry3<f64>, f: &PartFrames, base: &Vector3<f64>) -> f6
     approach.dot(&towards) + 1.5 * approach.dot(&-Vector3::z()) - closed_width(f)
 }
 
+/// What leaving the other arm room adds to a grasp's score: more than any naturalness.
+fn room_bonus(room: bool) -> f64 {
+    if room {
+        10.0
+    } else {
+        0.0
+    }
+}
+
 /// How wide the pads open to take a part with `f` (and to let it go).
 pub(super) fn open_width(backend: &RapierBackend<'_>, f: &PartFrames) -> f64 {
     let stroke = backend.options.gripper.stroke;
@@ -123,8 +168,9 @@ impl RapierBackend<'_> {
     }
 
     /// Whether arm `arm` holding `k` with `f` reaches the final pose (gripper closed on the part,
-    /// clear of everything but the part) and the insertion's pre-contact pose.
-    fn fits_final(&self, arm: usize, k: usize, f: &PartFrames) -> bool {
+    /// clear of everything but the part) and the insertion's pre-contact pose. (Whether it also
+    /// leaves the other arm room is [`Self::leaves_room`], a preference among these.)
+    pub(super) fn fits_alone(&self, arm: usize, k: usize, f: &PartFrames) -> bool {
         let tcp = self.options.gripper.tcp;
         let name = self.asm.parts[k].name.as_str();
         let at = |pose: &Isometry3<f64>| {
@@ -147,6 +193,7 @@ impl RapierBackend<'_> {
     /// reachable (the document's or the default orientation is kept).
     pub(super) fn kitting_turns(&mut self) -> Vec<Option<UnitQuaternion<f64>>> {
         let saved = self.snapshot;
+        self.crowded.clear();
         let turns = (0..self.asm.parts.len())
             .map(|k| {
                 let arm = self.pickers.get(k).copied().flatten()?;
@@ -156,47 +203,73 @@ impl RapierBackend<'_> {
                 }
                 let turn = self.kitting_turn(arm, k);
                 self.in_place.clear();
-                turn
+                if let (Some((_, false)), Some(&Some((other, part)))) = (turn, self.partner.get(k)) {
+                    self.crowded.push(format!(
+                        "look-ahead: no grasp of {} by the {} arm leaves the {} arm room to put {} on it while it holds it (the plan holds it until secured)",
+                        self.asm.parts[k].name,
+                        self.arms[arm].name,
+                        self.arms[other].name,
+                        self.asm.parts[part].name
+                    ));
+                }
+                turn.map(|(t, _)| t)
             })
             .collect();
         self.snapshot = saved;
         turns
     }
 
-    fn kitting_turn(&self, arm: usize, k: usize) -> Option<UnitQuaternion<f64>> {
+    /// The kitting turn of part `k` for arm `arm`, and whether the grasp it is for leaves the
+    /// other arm room ([`Self::leaves_room`]; true where no other arm comes).
+    fn kitting_turn(&self, arm: usize, k: usize) -> Option<(UnitQuaternion<f64>, bool)> {
         let a = self.arms.get(arm)?;
         let p = &self.asm.parts[k];
         let frames = PartFrames::new(p, &self.analysis.parts[k]);
         let final_pose = self.goal_pose(k);
         let base = a.base.translation.vector;
-        let mut best: Option<(f64, Isometry3<f64>)> = None;
+        let mut best: Option<(f64, Isometry3<f64>, bool)> = None;
         for g in self.grasp_candidates(k) {
             let f = frames.with_grasp(g);
-            if !self.fits_final(arm, k, &f) {
+            if !self.fits_alone(arm, k, &f) {
                 continue;
             }
-            let score = naturalness(&final_pose, &f, &base);
-            if best.as_ref().is_none_or(|(s, _)| score > *s + 1e-9) {
-                best = Some((score, g));
+            let room = self.leaves_room(arm, k, &f);
+            let score = naturalness(&final_pose, &f, &base) + room_bonus(room);
+            if best.as_ref().is_none_or(|(s, _, _)| score > *s + 1e-9) {
+                best = Some((score, g, room));
             }
         }
-        best.map(|(_, g)| upright(&g))
+        best.map(|(_, g, room)| (upright(&g), room))
     }
 
     /// Every grasp of part `k` (relative to its centre of mass): the preferred one first, the
     /// alternatives, their symmetric images, each also turned half a turn about its approach.
-    fn grasp_candidates(&self, k: usize) -> Vec<Isometry3<f64>> {
+    pub(super) fn grasp_candidates(&self, k: usize) -> Vec<Isometry3<f64>> {
         let p = &self.asm.parts[k];
         let g = &self.analysis.parts[k];
         let com = Translation3::from(p.center_of_mass.coords);
         let mut given = vec![g.grasp_about_com];
         given.extend(g.alternative_grasps_about_com.iter().copied());
         // A box can be taken from any face: those grasps join the document's, after them.
-        if let Some(Shape::Box { size, pose }) = &p.shape {
-            let depth = (self.options.gripper.pad[2] / 2.0).min(0.015);
-            for b in box_grasps(pose, &(size / 2.0), self.options.gripper.stroke, depth) {
-                given.push(com.inverse() * b);
+        let depth = (self.options.gripper.pad[2] / 2.0).min(0.015);
+        let spec = &self.options.gripper;
+        match &p.shape {
+            Some(Shape::Box { size, pose }) => {
+                for b in box_grasps(pose, &(size / 2.0), spec.stroke, depth) {
+                    given.push(com.inverse() * b);
+                }
             }
+            // A cylinder from its side too: held by its lower part, it leaves its top free.
+            Some(Shape::Cylinder {
+                radius,
+                height,
+                pose,
+            }) if 2.0 * radius <= spec.stroke => {
+                for b in side_grasps(pose, *radius, *height, spec.pad[1] / 2.0, depth) {
+                    given.push(com.inverse() * b);
+                }
+            }
+            _ => {}
         }
         let mut out = Vec::new();
         let flip = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), PI);
@@ -249,7 +322,7 @@ impl RapierBackend<'_> {
         };
         // At the final pose: the hand around the part, clear of everything else there (its
         // parent included: pads that would touch the parent's edge push the part off its seat).
-        let then = |f: &PartFrames| self.fits_final(arm, k, f);
+        let then = |f: &PartFrames| self.fits_alone(arm, k, f);
         // How naturally the arm holds the part at its final pose: the gripper pointing away
         // from the arm's base (reaching out, not back towards itself).
         let base = self.arms[arm].base.translation.vector;
@@ -280,7 +353,7 @@ impl RapierBackend<'_> {
                 );
             }
             if then(&f) {
-                let score = outward(&f);
+                let score = outward(&f) + room_bonus(self.leaves_room(arm, k, &f));
                 if best.as_ref().is_none_or(|(s, _)| score > *s + 1e-9) {
                     best = Some((score, f));
                 }

@@ -14,6 +14,7 @@
 mod drive;
 mod goals;
 mod grasps;
+mod partners;
 mod release;
 pub mod report;
 mod skills;
@@ -132,6 +133,13 @@ pub struct RapierBackend<'a> {
     /// Before the cell is built (choosing kitting turns): the parts to take as in place, at
     /// their pose in the current snapshot, besides the grounded ones.
     in_place: Vec<usize>,
+    /// Per part, the (arm, part) the other arm puts on it while it is held
+    /// ([`partners::partners`]).
+    partner: Vec<Option<(usize, usize)>>,
+    /// A posture assumed for one arm in collision checks (the look-ahead).
+    hypothesis: partners::Hypothesis,
+    /// Look-ahead findings of the last kitting scene: held parts that leave no room.
+    crowded: Vec<String>,
 }
 
 impl<'a> RapierBackend<'a> {
@@ -177,6 +185,9 @@ impl<'a> RapierBackend<'a> {
             kitting: Vec::new(),
             ahead: Vec::new(),
             in_place: Vec::new(),
+            partner: Vec::new(),
+            hypothesis: partners::Hypothesis::default(),
+            crowded: Vec::new(),
         }
     }
 
@@ -190,6 +201,7 @@ impl<'a> RapierBackend<'a> {
     ) -> Self {
         let mut backend = Self::new(asm, analysis, super::pickers(asm, seq), options);
         backend.ahead = grasps::first_insertions(asm, seq);
+        backend.partner = partners::partners(asm, seq);
         backend
     }
 
@@ -551,7 +563,7 @@ impl RapierBackend<'_> {
         self.replay = Replay::new(world.body_names(asm), self.options.frame_rate);
         self.world = Some(world);
         self.outcomes.clear();
-        self.findings.clear();
+        self.findings = self.crowded.clone();
         self.grasps = 0;
         // Let the scene settle with the arms at home.
         self.settle(0.5)?;

@@ -1,0 +1,85 @@
+//! Dual-arm look-ahead: a part one arm holds in place while the other arm puts a part on it (the
+//! thesis's "hold until secured") must be held so that the other arm can still get there. The
+//! grasp of the held part is chosen with the other arm's insertion in view.
+
+use std::cell::Cell;
+
+use super::grasps::closed_width;
+use super::RapierBackend;
+use crate::interpret::{SkillKind, SkillSequence};
+use crate::kinematics::poses::{self, PartFrames};
+use crate::kinematics::Joints;
+use crate::model::Assembly;
+
+/// A posture assumed for one arm in collision checks instead of its commanded one (the
+/// look-ahead's holding arm where it will be).
+pub(super) type Hypothesis = Cell<Option<(usize, Joints)>>;
+
+/// Per part, the (arm, part) that the other arm inserts onto it while the arm that inserted it
+/// still holds it, the first time this happens in `seq`; `None` for every other part.
+pub(super) fn partners(asm: &Assembly, seq: &SkillSequence) -> Vec<Option<(usize, usize)>> {
+    let index = |name: Option<&str>| name.and_then(|n| asm.parts.iter().position(|p| p.name == n));
+    let mut out = vec![None; asm.parts.len()];
+    // Per arm: the part it holds and whether that part is inserted yet.
+    let mut holding: Vec<Option<(usize, bool)>> = vec![None; seq.cell.arms.len()];
+    for s in &seq.skills {
+        let (Some(arm), Some(k)) = (s.arm, index(s.moved())) else {
+            continue;
+        };
+        if arm >= holding.len() {
+            continue;
+        }
+        match s.kind {
+            SkillKind::Grasp => holding[arm] = Some((k, false)),
+            SkillKind::Release => holding[arm] = None,
+            SkillKind::Insert | SkillKind::Screw | SkillKind::Shift => {
+                if let Some(onto) = index(s.onto()) {
+                    let held =
+                        (0..holding.len()).any(|a| a != arm && holding[a] == Some((onto, true)));
+                    if held {
+                        out[onto].get_or_insert((arm, k));
+                    }
+                }
+                if holding[arm].is_some_and(|(h, _)| h == k) {
+                    holding[arm] = if s.kind == SkillKind::Screw {
+                        None // the screw skill lets go of its screw
+                    } else {
+                        Some((k, true))
+                    };
+                }
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
+impl RapierBackend<'_> {
+    /// Whether arm `arm` holding `k` with `f` at its goal pose leaves the other arm a way to put
+    /// its part on `k` ([`partners`]): some grasp of that part reaches its goal and pre-contact
+    /// poses with `arm` standing where it holds `k`. True where no other arm comes.
+    pub(super) fn leaves_room(&self, arm: usize, k: usize, f: &PartFrames) -> bool {
+        let Some(&Some((other, part))) = self.partner.get(k) else {
+            return true;
+        };
+        let tcp = self.options.gripper.tcp;
+        let e = poses::grasp_target(&self.goal_pose(k), f);
+        let name = self.asm.parts[k].name.as_str();
+        let Ok(q) = self.ik_free_opening(
+            arm,
+            &poses::flange_target(&e, tcp),
+            &[name],
+            Some(closed_width(f)),
+        ) else {
+            return false;
+        };
+        self.hypothesis.set(Some((arm, q)));
+        let frames = PartFrames::new(&self.asm.parts[part], &self.analysis.parts[part]);
+        let room = self
+            .grasp_candidates(part)
+            .into_iter()
+            .any(|g| self.fits_alone(other, part, &frames.with_grasp(g)));
+        self.hypothesis.set(None);
+        room
+    }
+}
