@@ -14,7 +14,7 @@ use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use crate::model::{Aabb, Assembly, Part};
 
 /// Gap between parts in a tray, metres.
-const KITTING_GAP: f64 = 0.02;
+const KITTING_GAP: f64 = 0.03;
 
 /// The cell's layout.
 #[derive(Debug, Clone, PartialEq)]

@@ -141,10 +141,10 @@ fn room_bonus(room: bool) -> f64 {
     }
 }
 
-/// How wide the pads open to take a part with `f` (and to let it go).
+/// How wide the pads open to take a part with `f`.
 pub(super) fn open_width(backend: &RapierBackend<'_>, f: &PartFrames) -> f64 {
     let stroke = backend.options.gripper.stroke;
-    (closed_width(f) + 2.0 * super::skills::RELEASE_CLEARANCE).min(stroke)
+    (closed_width(f) + 2.0 * super::skills::GRASP_CLEARANCE).min(stroke)
 }
 
 /// The turn that points grasp `g` (about the centre of mass, part axes) straight up: the part

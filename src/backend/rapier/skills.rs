@@ -24,8 +24,11 @@ const SLIP: f64 = 1e-2;
 /// How far a grasped part is lifted out of its tray (after the first centimetre), metres:
 /// clear of its neighbours' boxes with the planner's margin even if it sits tilted in the hand.
 const LIFT: f64 = 0.09;
-/// How much wider than the part the pads open to grasp or to let go, metres.
+/// How much wider than the part the pads open to let go, metres.
 pub(super) const RELEASE_CLEARANCE: f64 = 0.03;
+/// How far the open pads stand off each side of the part they close on, metres: more than the
+/// kitting and grasp noise, less than the gap to the neighbours in the tray.
+pub(super) const GRASP_CLEARANCE: f64 = 0.012;
 /// Height of the standby pose above the build point, metres.
 const STANDBY_HEIGHT: f64 = 0.25;
 /// Screw turns are cut into this many steps per turn.
