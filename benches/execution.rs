@@ -1,9 +1,9 @@
 //! The rapier backend's speed, `cargo bench --bench execution`: the real-time factor
 //! (simulated seconds per wall-clock second) of the switch, the block world, the BDU and the WRS
 //! 2020 unit run in physics as far as they get, one thread, with the set-up (convex decompositions) apart.
-//! `cargo bench --bench execution -- faults` instead runs the fault-injection experiment: 20
-//! seeded BDU runs with ±2 mm kitting pose noise and one forced slip each, counting the runs
-//! that complete.
+//! `cargo bench --bench execution -- faults [FIXTURE]` instead runs the fault-injection
+//! experiment: 20 seeded runs of `fixtures/thesis/FIXTURE.json` (default `bdu`) with ±2 mm
+//! kitting pose noise and one forced slip each, counting the runs that complete.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -39,11 +39,16 @@ fn o2ac_dir() -> PathBuf {
 
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    if std::env::args().any(|a| a == "faults") {
+    let args: Vec<String> = std::env::args().collect();
+    if let Some(at) = args.iter().position(|a| a == "faults") {
+        let fixture = args
+            .get(at + 1)
+            .filter(|a| !a.starts_with('-'))
+            .map_or("bdu", String::as_str);
         let mut complete = 0;
         for seed in 1..=20u64 {
             let r = run(
-                &root.join("fixtures/thesis/bdu.json"),
+                &root.join(format!("fixtures/thesis/{fixture}.json")),
                 RapierOptions {
                     seed,
                     part_noise: 2e-3,
@@ -66,7 +71,7 @@ fn main() {
                     .unwrap_or_default()
             );
         }
-        println!("BDU fault injection: {complete} of 20 seeded runs complete");
+        println!("{fixture} fault injection: {complete} of 20 seeded runs complete");
         return;
     }
     let mut inputs = vec![
