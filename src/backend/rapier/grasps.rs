@@ -403,3 +403,35 @@ pub(super) fn first_insertions(
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn side_grasps_come_radially_and_close_across_the_diameter() {
+        // A cylinder of radius 5 mm and length 60 mm along Z, its centre 10 mm up.
+        let centre = Isometry3::translation(0.0, 0.0, 0.01);
+        let grasps = side_grasps(&centre, 0.005, 0.06, 0.01, 0.015);
+        // Four sides × (middle and both ends).
+        assert_eq!(grasps.len(), 12);
+        for g in &grasps {
+            let (x, z) = (g.rotation * Vector3::x(), g.rotation * Vector3::z());
+            // The gripper comes from +Z of the grasp frame: radially, never along the axis.
+            assert!(z.z.abs() < 1e-12, "{z}");
+            // The pads close across the diameter: X is normal to both the axis and the approach.
+            assert!(x.z.abs() < 1e-12 && x.dot(&z).abs() < 1e-12, "{x}");
+            // The tool centre point is on the axis (the radius is thinner than the depth), at the
+            // middle or 20 mm from it (the pads' 10 mm half width inside either end).
+            let p = g.translation.vector;
+            assert!(p.x.abs() < 1e-12 && p.y.abs() < 1e-12, "{p}");
+            let u = p.z - 0.01;
+            assert!(
+                [0.0, 0.02, -0.02].iter().any(|v| (u - v).abs() < 1e-12),
+                "{u}"
+            );
+        }
+        // A cylinder shorter than the pads' width is taken at its middle only.
+        assert_eq!(side_grasps(&centre, 0.005, 0.015, 0.01, 0.015).len(), 4);
+    }
+}
