@@ -276,6 +276,13 @@ impl RapierBackend<'_> {
             .world()?
             .pose(k)
             .ok_or_else(|| Failure::Invalid(format!("{name} has no geometry to grasp")))?;
+        if pose.translation.z < -self.cell.table_thickness {
+            // Off the table or through it: nothing an arm can reach; say so plainly.
+            return Err(Failure::Invalid(format!(
+                "{name} lies {:.2} m below the table top: it fell off or through the table (a physics failure), no arm can take it from there",
+                -pose.translation.z
+            )));
+        }
         let mut frames = self.choose_grasp(arm, k, &pose);
         let noise = self.options.grasp_noise;
         if noise > 0.0 {
