@@ -43,7 +43,7 @@ impl RapierBackend<'_> {
         }
         let poses = self.snapshot_poses.get(s)?;
         let belongs = w.pose(g)? * poses[g].inverse() * poses[child];
-        let axis = self.insertion_axis(child, parent).into_inner();
+        let axis = self.insertion_axis_in(child, parent, s).into_inner();
         let d = belongs.translation.vector - on_parent.translation.vector;
         let across = d - axis * axis.dot(&d);
         if across.norm() > 2e-3 {
@@ -68,9 +68,18 @@ impl RapierBackend<'_> {
         &self,
         pick: impl Fn(&crate::model::Relation) -> bool,
     ) -> Option<usize> {
+        self.relation_in(self.snapshot, pick)
+    }
+
+    /// [`Self::relation_of`] in snapshot `s`.
+    fn relation_in(
+        &self,
+        s: usize,
+        pick: impl Fn(&crate::model::Relation) -> bool,
+    ) -> Option<usize> {
         self.asm
             .snapshots
-            .get(self.snapshot)
+            .get(s)
             .and_then(|s| {
                 s.relations
                     .iter()
@@ -83,12 +92,17 @@ impl RapierBackend<'_> {
     /// The insertion direction of `child` into `parent`, in the world (down if no relation
     /// names one).
     pub(super) fn insertion_axis(&self, child: usize, parent: usize) -> Unit<Vector3<f64>> {
+        self.insertion_axis_in(child, parent, self.snapshot)
+    }
+
+    /// [`Self::insertion_axis`] by the relation of snapshot `s`.
+    fn insertion_axis_in(&self, child: usize, parent: usize, s: usize) -> Unit<Vector3<f64>> {
         let pose = self
             .world
             .as_ref()
             .and_then(|w| w.pose(parent))
             .unwrap_or_else(Isometry3::identity);
-        match self.relation(child, parent) {
+        match self.relation_in(s, |r| r.parent == parent && r.child == child) {
             Some(r) => Unit::new_normalize(
                 pose.rotation * self.analysis.relations[r].insertion_axis.into_inner(),
             ),
