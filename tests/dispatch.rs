@@ -229,3 +229,73 @@ fn the_scene_gives_each_part_its_grasp_in_the_part_frame() {
         assert!((r.center_of_mass - p.center_of_mass).norm() < 1e-12);
     }
 }
+
+/// A backend whose right arm cannot insert while the left arm still holds the part it goes
+/// onto (the two wrists meet): the rapier backend's `Failure::Blocked`.
+struct Crowded {
+    inner: SymbolicBackend,
+    left_holds: bool,
+}
+
+impl ExecutionBackend for Crowded {
+    fn name(&self) -> &str {
+        "crowded"
+    }
+    fn reset(&mut self, scene: &Scene) -> Result<(), Failure> {
+        self.inner.reset(scene)
+    }
+    fn execute(&mut self, c: &Command) -> Result<Observation, Failure> {
+        match (c.kind, c.arm.as_str()) {
+            (SkillKind::Insert, "right") if self.left_holds => {
+                return Err(Failure::Blocked("the left arm is in the way".into()));
+            }
+            (SkillKind::Grasp, "left") => self.left_holds = true,
+            (SkillKind::Release, "left") => self.left_holds = false,
+            _ => {}
+        }
+        self.inner.execute(c)
+    }
+}
+
+#[test]
+fn a_skill_blocked_by_the_holding_arm_has_that_arm_let_go_first() {
+    let (kb, g) = switch();
+    let seq = good();
+    flexasm::interpret::write(&kb, &g, &seq).unwrap();
+    let mut backend = Crowded {
+        inner: SymbolicBackend::new(),
+        left_holds: false,
+    };
+    let report = dispatch(&kb, &g, &seq, &mut backend).unwrap();
+    assert_eq!(report.stop, None, "{:?}", report.stop);
+    let order: Vec<usize> = report.records.iter().map(|r| r.index).collect();
+    // The pin's insertion is tried, the baton let go of (its Release moved forward, not
+    // repeated), the insertion done.
+    assert_eq!(order, vec![1, 2, 3, 4, 6, 4, 5]);
+    assert!(report.records[3].outcome.starts_with("blocked:"));
+    assert!(report.records[4..].iter().all(|r| r.outcome == "ok"));
+}
+
+#[test]
+fn a_blocked_skill_stops_where_the_holding_arm_has_other_work_first() {
+    let (kb, g) = switch();
+    // The left arm would have to let go of the baton out of turn: it grasps the case first.
+    let mut skills = good().skills;
+    skills.insert(4, skill(5, SkillKind::Grasp, 0, Some("Case:1"), None));
+    let seq = sequence(skills);
+    flexasm::interpret::write(&kb, &g, &seq).unwrap();
+    let mut backend = Crowded {
+        inner: SymbolicBackend::new(),
+        left_holds: false,
+    };
+    let report = dispatch(&kb, &g, &seq, &mut backend).unwrap();
+    let stop = report
+        .stop
+        .expect("the blocked insertion must stop the run");
+    assert_eq!(stop.index, 4);
+    assert!(
+        stop.reason.contains("blocked: the left arm"),
+        "{}",
+        stop.reason
+    );
+}

@@ -119,9 +119,31 @@ fn recovery(failed: &Skill) -> Vec<Skill> {
     ]
 }
 
+/// The plan's Release of the part `blocked` goes onto, taken out of `queue` to be done now:
+/// the arm holding that part is in the way ([`Failure::Blocked`]). Only where that Release is
+/// the holding arm's next skill (it does nothing else meanwhile), so the rest of the plan stands.
+fn let_go_first(
+    blocked: &Skill,
+    holding: &BTreeMap<String, Option<String>>,
+    queue: &mut VecDeque<Skill>,
+) -> Option<Skill> {
+    let onto = blocked.onto()?;
+    let (arm, _) = holding
+        .iter()
+        .find(|(_, held)| held.as_deref() == Some(onto))?;
+    let next = queue
+        .iter()
+        .position(|s| s.arm_name.as_deref() == Some(arm.as_str()))?;
+    let s = &queue[next];
+    (s.kind == SkillKind::Release && !s.removal && s.moved() == Some(onto))
+        .then(|| queue.remove(next))
+        .flatten()
+}
+
 /// Runs `seq` on `backend`, logging every skill into the store. A backend slip (a part lost
 /// from the gripper) is recovered from up to [`MAX_RETRIES`] times by re-planning the rest
-/// from the observed state ([`recovery`]); any other failure stops the run.
+/// from the observed state ([`recovery`]); a skill blocked by the arm holding its parent has
+/// that arm let go first, once ([`let_go_first`]); any other failure stops the run.
 pub fn dispatch(
     kb: &KnowledgeBase,
     graph: &NamedNode,
@@ -140,6 +162,8 @@ pub fn dispatch(
     let mut stop = None;
     let mut queue: VecDeque<Skill> = seq.skills.iter().cloned().collect();
     let mut retries = 0;
+    // Skills that were blocked by the arm holding their parent, and had it let go first.
+    let mut let_go_of = BTreeSet::new();
     while let Some(skill) = queue.pop_front() {
         let skill = &skill;
         let command = Command {
@@ -195,6 +219,14 @@ pub fn dispatch(
                         queue.push_front(s);
                     }
                     continue;
+                }
+                if let (Failure::Blocked(_), true) = (&f, let_go_of.insert(skill.index)) {
+                    let holding = world.predicted(kb, skill.onto().as_slice())?.holding;
+                    if let Some(release) = let_go_first(skill, &holding, &mut queue) {
+                        queue.push_front(skill.clone());
+                        queue.push_front(release);
+                        continue;
+                    }
                 }
                 stop = Some(stopped(format!(
                     "the {} backend failed: {f}",

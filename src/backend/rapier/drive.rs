@@ -186,7 +186,7 @@ impl RapierBackend<'_> {
         let preferred = self.ik(arm, flange, &self.arms[arm].q)?;
         let scene = self.collision_scene(arm, opening);
         let mut others: Vec<Joints> = self.arms.iter().map(|a| a.q).collect();
-        if let Some((i, q)) = self.hypothesis.get() {
+        if let Some((i, q)) = self.hypothesis.posture.get() {
             if let Some(o) = others.get_mut(i).filter(|_| i != arm) {
                 *o = q;
             }

@@ -205,7 +205,7 @@ impl RapierBackend<'_> {
                 self.in_place.clear();
                 if let (Some((_, false)), Some(&Some((other, part)))) = (turn, self.partner.get(k)) {
                     self.crowded.push(format!(
-                        "look-ahead: no grasp of {} by the {} arm leaves the {} arm room to put {} on it while it holds it (the plan holds it until secured)",
+                        "look-ahead: no grasp of {} by the {} arm leaves the {} arm room to put {} on it while it holds it (the plan holds it until secured; blocked there, the dispatcher has it let go of first)",
                         self.asm.parts[k].name,
                         self.arms[arm].name,
                         self.arms[other].name,

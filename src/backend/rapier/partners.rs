@@ -11,9 +11,16 @@ use crate::kinematics::poses::{self, PartFrames};
 use crate::kinematics::Joints;
 use crate::model::Assembly;
 
-/// A posture assumed for one arm in collision checks instead of its commanded one (the
-/// look-ahead's holding arm where it will be).
-pub(super) type Hypothesis = Cell<Option<(usize, Joints)>>;
+/// What collision checks assume instead of the cell as it is: one arm at another posture (the
+/// look-ahead's holding arm where it will hold), and one arm having let go of what it holds (its
+/// parts stay where they are as obstacles; the arm is at `posture`, its home).
+#[derive(Debug, Default)]
+pub(super) struct Hypothesis {
+    /// One arm's assumed posture.
+    pub posture: Cell<Option<(usize, Joints)>>,
+    /// An arm assumed to have let go of its part.
+    pub let_go: Cell<Option<usize>>,
+}
 
 /// Per part, the (arm, part) that the other arm inserts onto it while the arm that inserted it
 /// still holds it, the first time this happens in `seq`; `None` for every other part.
@@ -73,13 +80,34 @@ impl RapierBackend<'_> {
         ) else {
             return false;
         };
-        self.hypothesis.set(Some((arm, q)));
+        self.hypothesis.posture.set(Some((arm, q)));
         let frames = PartFrames::new(&self.asm.parts[part], &self.analysis.parts[part]);
         let room = self
             .grasp_candidates(part)
             .into_iter()
             .any(|g| self.fits_alone(other, part, &frames.with_grasp(g)));
-        self.hypothesis.set(None);
+        self.hypothesis.posture.set(None);
         room
+    }
+
+    /// The arm other than `arm` that holds `onto` now, if `check` passes only with that arm
+    /// having let go of it and gone home: the plan's "hold until secured" is what stands in
+    /// the way (the dispatcher can then have the part let go of first).
+    pub(super) fn holder_in_the_way(
+        &self,
+        arm: usize,
+        onto: usize,
+        check: impl Fn(&Self) -> bool,
+    ) -> Option<usize> {
+        let w = self.world.as_ref()?;
+        let holder = (0..self.arms.len()).find(|&h| h != arm && w.held(h) == Some(onto))?;
+        self.hypothesis
+            .posture
+            .set(Some((holder, self.arms[holder].home)));
+        self.hypothesis.let_go.set(Some(holder));
+        let free = check(self);
+        self.hypothesis.posture.set(None);
+        self.hypothesis.let_go.set(None);
+        free.then_some(holder)
     }
 }

@@ -147,7 +147,7 @@ impl RapierBackend<'_> {
             let (Some((local, shape)), Some(pose)) = (box_shape(p), w.pose(k)) else {
                 continue;
             };
-            match carriers[k] {
+            match carriers[k].filter(|&a| Some(a) != self.hypothesis.let_go.get()) {
                 Some(arm) => held.push(Held {
                     arm,
                     shape,
@@ -423,8 +423,20 @@ impl RapierBackend<'_> {
         let flange_for = |part: &Isometry3<f64>| part * in_hand.inverse();
         if kind != SkillKind::Shift {
             let distance = self.approach_distance(k, onto);
-            let distant = Translation3::from(-axis.into_inner() * distance) * target;
-            self.move_to(arm, &flange_for(&distant))?;
+            let distant = flange_for(&(Translation3::from(-axis.into_inner() * distance) * target));
+            match self.move_to(arm, &distant) {
+                Err(f @ (Failure::Collision(_) | Failure::PathNotFound(_))) => {
+                    let clear = |b: &Self| b.ik_free(arm, &distant, &[]).is_ok();
+                    return Err(match self.holder_in_the_way(arm, onto, clear) {
+                        Some(h) => Failure::Blocked(format!(
+                            "{f}; the {} arm holding {} is in the way",
+                            self.arms[h].name, self.asm.parts[onto].name
+                        )),
+                        None => f,
+                    });
+                }
+                done => done?,
+            }
         }
         let pitch = self.options.pitch;
         if kind == SkillKind::Screw {
