@@ -162,19 +162,38 @@ fn the_block_world_assembles_completely_in_physics() {
 }
 
 /// The peg board's plan holds the peg (left arm) while the right arm puts the cap on it; the
-/// look-ahead finds that no grasp of the peg leaves the right arm room and says so.
+/// look-ahead finds that no grasp of the peg leaves the right arm room and says so; the cap's
+/// insertion is blocked by the left arm, which lets go of the seated peg first; the board is
+/// then assembled (the real o2ac meshes, a 2 g cap).
 #[test]
-fn a_held_part_that_leaves_the_other_arm_no_room_is_reported() {
-    let (kb, graph, loaded, seq, full) = prepared("o2ac/peg_board", 1);
+fn a_held_part_in_the_way_is_let_go_of_first_and_the_peg_board_assembles() {
+    let (kb, graph, loaded, seq, full) = prepared("o2ac/peg_board", usize::MAX);
     let mut backend = backend(&loaded, &full, RapierOptions::default());
     let report = dispatch(&kb, &graph, &seq, &mut backend).unwrap();
-    assert!(report.stop.is_none(), "{:?}", report.stop);
     assert!(
         backend.findings.iter().any(|f| f.starts_with(
             "look-ahead: no grasp of peg:1 by the left arm leaves the right arm room to put cap:1"
         )),
         "{:?}",
         backend.findings
+    );
+    assert!(report.stop.is_none(), "{:?}", report.stop);
+    let order: Vec<(usize, &str)> = report
+        .records
+        .iter()
+        .map(|r| (r.index, r.outcome.split(':').next().unwrap_or("")))
+        .collect();
+    assert_eq!(
+        order[3..6],
+        [(4, "blocked"), (5, "ok"), (4, "ok")],
+        "{order:?}"
+    );
+    let run = backend.report(&report, 1.0);
+    assert!(run.complete && run.assembled, "{:?}", run.parts);
+    assert!(
+        !run.findings.iter().any(|f| f.contains("after the")),
+        "{:?}",
+        run.findings
     );
 }
 

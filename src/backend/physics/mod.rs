@@ -31,6 +31,10 @@ const CONTACT_FREQUENCY: f64 = 120.0;
 
 /// Linear damping of parts, 1/s.
 const PART_LINEAR_DAMPING: f32 = 0.5;
+/// The least mass a part is simulated with, kg. Rapier's solver does not hold a gram-light part
+/// against a kilogram arm link: a 2 g cap on the grasp joint shook by degrees in the hand, and
+/// soft contacts let pads sink a millimetre into it. Lighter parts are simulated this heavy.
+const MIN_MASS: f64 = 0.02;
 /// Angular damping of parts, 1/s.
 const PART_ANGULAR_DAMPING: f32 = 3.0;
 
@@ -261,7 +265,11 @@ impl CellWorld {
                 .angular_damping(PART_ANGULAR_DAMPING)
                 .ccd_enabled(true);
             if let (Some(m), Some(i)) = (g.mass, g.inertia) {
-                let tensor = Matrix3::new(i[0], i[3], i[4], i[3], i[1], i[5], i[4], i[5], i[2]);
+                // At least MIN_MASS, the inertia scaled alike (the same mass distribution).
+                let scale = (MIN_MASS / m).max(1.0);
+                let m = m * scale;
+                let tensor =
+                    Matrix3::new(i[0], i[3], i[4], i[3], i[1], i[5], i[4], i[5], i[2]) * scale;
                 let c = |r: usize, col: usize| tensor[(r, col)] as f32;
                 let matrix = Matrix::from_cols(
                     Vector::new(c(0, 0), c(1, 0), c(2, 0)),

@@ -6,10 +6,10 @@
 //! grasp and insert end-effector poses (Eq. 7.1–7.3), a pre-contact pose outside the grown
 //! bounding box (Eq. 7.4–7.8), the nearest inverse-kinematics branch within the half ranges,
 //! joint-space moves between pre-contact poses and straight, constant-orientation moves along
-//! the approach. Each skill then reports what the cell shows: which arm holds what (a grasp
-//! holds only when both pads touch the part), which parts are at their assembled pose relative to
-//! the grounded part, and pose errors against the skill's predicted effect. Faults can be
-//! injected ([`RapierOptions`]): kitting pose noise, grasp pose noise, a forced slip.
+//! the approach. Each skill then reports what the cell shows: which arm holds what (a grasp holds
+//! only when both pads touch the part), which parts are at their assembled pose relative to the
+//! grounded part, pose errors against the predicted effect. Faults can be injected
+//! ([`RapierOptions`]): kitting pose noise, grasp pose noise, a forced slip.
 
 mod drive;
 mod goals;
@@ -107,6 +107,8 @@ pub struct RapierBackend<'a> {
     loosened: BTreeSet<usize>,
     /// Grasps so far (for the forced slip).
     grasps: usize,
+    /// Which pads touched the part as the last grasp closed (before the grip was eased).
+    closed_on: Option<[bool; 2]>,
     rng: rand::rngs::StdRng,
     /// Per executed skill.
     pub outcomes: Vec<SkillOutcome>,
@@ -127,16 +129,13 @@ pub struct RapierBackend<'a> {
     placed_in: HashMap<usize, usize>,
     /// Every part's kitting pose: where a part taken off again is put back.
     kitting: Vec<Isometry3<f64>>,
-    /// Per part, the snapshot of its first insertion and the parts in place by then
-    /// ([`grasps::first_insertions`]); empty unless built for a sequence.
+    /// Per part: first insertion's snapshot, parts in place then ([`grasps::first_insertions`]).
     ahead: Vec<Option<(usize, Vec<usize>)>>,
-    /// Before the cell is built (choosing kitting turns): the parts to take as in place, at
-    /// their pose in the current snapshot, besides the grounded ones.
+    /// Before the cell is built (kitting turns): parts taken as in place besides the grounded.
     in_place: Vec<usize>,
-    /// Per part, the (arm, part) the other arm puts on it while it is held
-    /// ([`partners::partners`]).
+    /// Per part, the (arm, part) the other arm puts on it while it is held ([`partners`]).
     partner: Vec<Option<(usize, usize)>>,
-    /// A posture assumed for one arm in collision checks (the look-ahead).
+    /// What collision checks assume instead of the cell as it is (look-ahead, blocking).
     hypothesis: partners::Hypothesis,
     /// Look-ahead findings of the last kitting scene: held parts that leave no room.
     crowded: Vec<String>,
@@ -173,6 +172,7 @@ impl<'a> RapierBackend<'a> {
             inserted: BTreeSet::new(),
             loosened: BTreeSet::new(),
             grasps: 0,
+            closed_on: None,
             outcomes: Vec::new(),
             findings: Vec::new(),
             replay: Replay::default(),

@@ -95,7 +95,7 @@ impl RapierBackend<'_> {
 
     /// Stops the pads squeezing (their motors held where they are) before the grasp joint goes:
     /// a free part let go under the full grip force is levered over by any asymmetry of it.
-    fn ease_grip(&mut self, arm: usize) -> Result<(), Failure> {
+    pub(super) fn ease_grip(&mut self, arm: usize) -> Result<(), Failure> {
         if let Some(opening) = self.world()?.opening(arm) {
             self.world()?.set_opening(arm, opening);
             self.settle(0.05)?;

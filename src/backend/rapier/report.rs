@@ -29,7 +29,8 @@ pub struct SkillOutcome {
     pub position_error_mm: Option<f64>,
     /// Angle error of the moved part against the skill's predicted pose, degrees.
     pub angle_error_deg: Option<f64>,
-    /// Whether each gripper pad touched the part at the end of a grasp.
+    /// Whether each gripper pad touched the part as the grasp closed (the attach condition;
+    /// the grip is eased once the part is held).
     pub pad_contacts: Option<[bool; 2]>,
     /// Distance between the measured and the commanded flange pose at the end, mm (how well
     /// the joint motors track).

@@ -246,10 +246,9 @@ impl RapierBackend<'_> {
             },
             position_error_mm: error.map(|e| e.0 * 1e3),
             angle_error_deg: error.map(|e| e.1.to_degrees()),
-            pad_contacts: match (c.kind, arm, part, &self.world) {
-                (SkillKind::Grasp, Some(a), Some(k), Some(w)) => Some(w.pad_contacts(a, k)),
-                _ => None,
-            },
+            pad_contacts: self
+                .closed_on
+                .filter(|_| c.kind == SkillKind::Grasp && result.is_ok()),
             tracking_error_mm: tracking,
         }
     }
@@ -318,7 +317,11 @@ impl RapierBackend<'_> {
             )));
         }
         self.settle(0.1)?;
+        self.closed_on = Some(self.world()?.pad_contacts(arm, k));
         self.world()?.hold(arm, k);
+        // Held by the joint now: pads still squeezing would fight it (a light part then shakes
+        // in the hand by degrees).
+        self.ease_grip(arm)?;
         self.grasps += 1;
         let placed = self.at_final(k)
             || self.links.contains_key(&k)
