@@ -247,7 +247,11 @@ impl ExecutionBackend for Crowded {
     fn execute(&mut self, c: &Command) -> Result<Observation, Failure> {
         match (c.kind, c.arm.as_str()) {
             (SkillKind::Insert, "right") if self.left_holds => {
-                return Err(Failure::Blocked("the left arm is in the way".into()));
+                return Err(Failure::Blocked {
+                    holder: "left".into(),
+                    part: "Baton:1".into(),
+                    why: "the wrists meet".into(),
+                });
             }
             (SkillKind::Grasp, "left") => self.left_holds = true,
             (SkillKind::Release, "left") => self.left_holds = false,
@@ -294,7 +298,8 @@ fn a_blocked_skill_stops_where_the_holding_arm_has_other_work_first() {
         .expect("the blocked insertion must stop the run");
     assert_eq!(stop.index, 4);
     assert!(
-        stop.reason.contains("blocked: the left arm"),
+        stop.reason
+            .contains("blocked: the wrists meet; the left arm holding Baton:1"),
         "{}",
         stop.reason
     );

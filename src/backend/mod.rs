@@ -110,10 +110,17 @@ pub enum Failure {
     Collision(String),
     /// The command makes no sense for the backend's state.
     Invalid(String),
-    /// The arm holding the part this skill goes onto is in the way: with that arm let go of it
-    /// and gone home the skill could run (the plan holds the part until it is secured). The
-    /// dispatcher may have the part let go of first.
-    Blocked(String),
+    /// Another arm, holding a part in place, is in the way: with that arm let go of it and gone
+    /// home the skill could run (the plan holds the part until it is secured). The dispatcher
+    /// may have the part let go of first.
+    Blocked {
+        /// The arm in the way.
+        holder: String,
+        /// The part it holds in place.
+        part: String,
+        /// What collides.
+        why: String,
+    },
 }
 
 impl std::fmt::Display for Failure {
@@ -124,7 +131,10 @@ impl std::fmt::Display for Failure {
             Failure::Slip(s) => write!(f, "slip: {s}"),
             Failure::Collision(s) => write!(f, "collision: {s}"),
             Failure::Invalid(s) => write!(f, "invalid: {s}"),
-            Failure::Blocked(s) => write!(f, "blocked: {s}"),
+            Failure::Blocked { holder, part, why } => write!(
+                f,
+                "blocked: {why}; the {holder} arm holding {part} in place is in the way"
+            ),
         }
     }
 }

@@ -119,23 +119,16 @@ fn recovery(failed: &Skill) -> Vec<Skill> {
     ]
 }
 
-/// The plan's Release of the part `blocked` goes onto, taken out of `queue` to be done now:
-/// the arm holding that part is in the way ([`Failure::Blocked`]). Only where that Release is
-/// the holding arm's next skill (it does nothing else meanwhile), so the rest of the plan stands.
-fn let_go_first(
-    blocked: &Skill,
-    holding: &BTreeMap<String, Option<String>>,
-    queue: &mut VecDeque<Skill>,
-) -> Option<Skill> {
-    let onto = blocked.onto()?;
-    let (arm, _) = holding
-        .iter()
-        .find(|(_, held)| held.as_deref() == Some(onto))?;
+/// The plan's Release of `part` by `arm`, taken out of `queue` to be done now: that arm,
+/// holding the part in place, is in another skill's way ([`Failure::Blocked`]). Only where that
+/// Release is the arm's next skill (it does nothing else meanwhile), so the rest of the plan
+/// stands.
+fn let_go_first(arm: &str, part: &str, queue: &mut VecDeque<Skill>) -> Option<Skill> {
     let next = queue
         .iter()
-        .position(|s| s.arm_name.as_deref() == Some(arm.as_str()))?;
+        .position(|s| s.arm_name.as_deref() == Some(arm))?;
     let s = &queue[next];
-    (s.kind == SkillKind::Release && !s.removal && s.moved() == Some(onto))
+    (s.kind == SkillKind::Release && !s.removal && s.moved() == Some(part))
         .then(|| queue.remove(next))
         .flatten()
 }
@@ -220,9 +213,15 @@ pub fn dispatch(
                     }
                     continue;
                 }
-                if let (Failure::Blocked(_), true) = (&f, let_go_of.insert(skill.index)) {
-                    let holding = world.predicted(kb, skill.onto().as_slice())?.holding;
-                    if let Some(release) = let_go_first(skill, &holding, &mut queue) {
+                if let (Failure::Blocked { holder, part, .. }, true) =
+                    (&f, let_go_of.insert(skill.index))
+                {
+                    let holding = world.predicted(kb, &[part.as_str()])?.holding;
+                    let holds = holding.get(holder).cloned().flatten().as_ref() == Some(part);
+                    if let Some(release) = holds
+                        .then(|| let_go_first(holder, part, &mut queue))
+                        .flatten()
+                    {
                         queue.push_front(skill.clone());
                         queue.push_front(release);
                         continue;

@@ -119,8 +119,22 @@ fn shape(s: &Shape) -> Option<(SharedShape, Isometry3<f64>)> {
             height,
             pose,
         } => {
-            // A 24-sided prism: parry's exact cylinder lets thin ones (a 1 mm pin) sink
-            // through the table, polyhedra rest.
+            // A disc (no taller than its radius) as parry's exact cylinder: two 24-sided prisms
+            // face on face get a single contact point, and a 4 mm facing let go 0.5 mm above
+            // a base plate fell through it; exact cylinders get four and rest. Anything
+            // slenderer as a 24-sided prism: the exact cylinder lets a thin one lying on its
+            // side (a 1 mm pin) sink through the table, polyhedra rest.
+            if *height <= *radius {
+                // parry's cylinder runs along its Y axis; ours along Z.
+                let upright = UnitQuaternion::from_axis_angle(
+                    &nalgebra::Vector3::x_axis(),
+                    std::f64::consts::FRAC_PI_2,
+                );
+                return Some((
+                    SharedShape::cylinder((height / 2.0) as f32, *radius as f32),
+                    *pose * upright,
+                ));
+            }
             let n = 24;
             let points: Vec<Vector> = (0..2 * n)
                 .map(|i| {

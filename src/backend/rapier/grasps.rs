@@ -16,6 +16,46 @@ use super::RapierBackend;
 use crate::kinematics::poses::{self, PartFrames};
 use crate::model::Shape;
 
+/// How far the pad tips stay above the far side of a thin part, metres.
+const TIP_CLEARANCE: f64 = 5e-4;
+
+/// `grasp` (part frame) moved along its approach so that the pads hold a flat part thinner
+/// than they are long (a box, a disc taken from a face) over its whole thickness: the tips
+/// just short of its far side, the palm still clear of its near side. A grasp point at the
+/// middle of a 4 mm disc leaves 2 mm of rim between the pads; one rides over it as they close.
+/// Thicker parts, round sides and meshes are left as they are.
+fn deepened(shape: Option<&Shape>, grasp: &Isometry3<f64>, pad_length: f64) -> Isometry3<f64> {
+    let d = grasp.rotation * Vector3::z();
+    let (centre, half) = match shape {
+        Some(Shape::Box { size, pose }) => {
+            let l = pose.rotation.inverse() * d;
+            let half = (l.x.abs() * size.x + l.y.abs() * size.y + l.z.abs() * size.z) / 2.0;
+            (pose.translation.vector, half)
+        }
+        Some(Shape::Cylinder { height, pose, .. }) => {
+            // Only a disc taken from a face: across a round side the widest place, where
+            // the pads hold it, is its middle.
+            let l = pose.rotation.inverse() * d;
+            if l.z.abs() < 0.99 {
+                return *grasp;
+            }
+            (pose.translation.vector, height / 2.0)
+        }
+        _ => return *grasp,
+    };
+    if 2.0 * half >= pad_length {
+        return *grasp;
+    }
+    // Distances from the grasp point along the approach to the part's near and far sides.
+    let along = (centre - grasp.translation.vector).dot(&d);
+    let (near, far) = (along - half, along + half);
+    let shift = (far - TIP_CLEARANCE).min(near + pad_length - TIP_CLEARANCE);
+    if shift <= 0.0 {
+        return *grasp;
+    }
+    grasp * Translation3::new(0.0, 0.0, shift)
+}
+
 /// The shape's symmetries (part frame): turns about its centre that map it onto itself.
 fn symmetries(shape: Option<&Shape>) -> Vec<Isometry3<f64>> {
     let turns: Vec<UnitQuaternion<f64>> = match shape {
@@ -271,6 +311,11 @@ impl RapierBackend<'_> {
             }
             _ => {}
         }
+        let pad_length = self.options.gripper.pad[2];
+        let given: Vec<Isometry3<f64>> = given
+            .into_iter()
+            .map(|g| com.inverse() * deepened(p.shape.as_ref(), &(com * g), pad_length))
+            .collect();
         let mut out = Vec::new();
         let flip = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), PI);
         let images: Vec<Isometry3<f64>> = std::iter::once(Isometry3::identity())

@@ -90,17 +90,19 @@ impl RapierBackend<'_> {
         room
     }
 
-    /// The arm other than `arm` that holds `onto` now, if `check` passes only with that arm
-    /// having let go of it and gone home: the plan's "hold until secured" is what stands in
-    /// the way (the dispatcher can then have the part let go of first).
+    /// The arm other than `arm` holding a part in place (inserted), and that part, if `check`
+    /// passes only with that arm having let go of it and gone home: the plan's "hold until
+    /// secured" is what stands in the way (the dispatcher can then have it let go of first).
     pub(super) fn holder_in_the_way(
         &self,
         arm: usize,
-        onto: usize,
         check: impl Fn(&Self) -> bool,
-    ) -> Option<usize> {
+    ) -> Option<(usize, usize)> {
         let w = self.world.as_ref()?;
-        let holder = (0..self.arms.len()).find(|&h| h != arm && w.held(h) == Some(onto))?;
+        let (holder, held) = (0..self.arms.len()).filter(|&h| h != arm).find_map(|h| {
+            let k = w.held(h)?;
+            self.inserted.iter().any(|(c, _)| *c == k).then_some((h, k))
+        })?;
         self.hypothesis
             .posture
             .set(Some((holder, self.arms[holder].home)));
@@ -108,6 +110,6 @@ impl RapierBackend<'_> {
         let free = check(self);
         self.hypothesis.posture.set(None);
         self.hypothesis.let_go.set(None);
-        free.then_some(holder)
+        free.then_some((holder, held))
     }
 }

@@ -430,11 +430,12 @@ impl RapierBackend<'_> {
             match self.move_to(arm, &distant) {
                 Err(f @ (Failure::Collision(_) | Failure::PathNotFound(_))) => {
                     let clear = |b: &Self| b.ik_free(arm, &distant, &[]).is_ok();
-                    return Err(match self.holder_in_the_way(arm, onto, clear) {
-                        Some(h) => Failure::Blocked(format!(
-                            "{f}; the {} arm holding {} is in the way",
-                            self.arms[h].name, self.asm.parts[onto].name
-                        )),
+                    return Err(match self.holder_in_the_way(arm, clear) {
+                        Some((h, held)) => Failure::Blocked {
+                            holder: self.arms[h].name.clone(),
+                            part: self.asm.parts[held].name.clone(),
+                            why: f.to_string(),
+                        },
                         None => f,
                     });
                 }
