@@ -12,6 +12,10 @@ use rapier3d::prelude::*;
 
 use super::{from_pose, to_pose, CellWorld};
 
+/// Half the palm's size across the flange, metres: along the opening axis and across it (the
+/// RG6's body is about 90 × 60 mm).
+pub const PALM_HALF: [f64; 2] = [0.045, 0.03];
+
 /// The gripper's dimensions (metres) and force.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GripperSpec {
@@ -80,7 +84,11 @@ impl CellWorld {
         let w = &mut self.world;
         // The palm: the gripper body between the flange and the pads.
         let palm_len = (spec.tcp - spec.pad[2]).max(0.02);
-        let palm = ColliderBuilder::cuboid(0.045, 0.03, (palm_len / 2.0) as f32)
+        let palm = ColliderBuilder::cuboid(
+            PALM_HALF[0] as f32,
+            PALM_HALF[1] as f32,
+            (palm_len / 2.0) as f32,
+        )
             .position(to_pose(&Isometry3::translation(0.0, 0.0, palm_len / 2.0)))
             .density(0.0)
             .friction(0.5);

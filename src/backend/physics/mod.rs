@@ -54,7 +54,7 @@ pub struct CellWorld {
 }
 
 pub use arm::ArmBodies;
-pub use gripper::{GripperBodies, GripperSpec};
+pub use gripper::{GripperBodies, GripperSpec, PALM_HALF};
 
 /// Contact filter: pairs of bodies that are mated with each other.
 #[derive(Default)]

@@ -78,7 +78,11 @@ impl RapierBackend<'_> {
             vec![
                 (
                     Isometry3::translation(0.0, 0.0, palm_len / 2.0),
-                    SharedShape::cuboid(0.045, 0.03, (palm_len / 2.0) as f32),
+                    SharedShape::cuboid(
+                        crate::backend::physics::PALM_HALF[0] as f32,
+                        crate::backend::physics::PALM_HALF[1] as f32,
+                        (palm_len / 2.0) as f32,
+                    ),
                 ),
                 pad(1.0),
                 pad(-1.0),
