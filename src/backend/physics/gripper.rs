@@ -89,9 +89,9 @@ impl CellWorld {
             PALM_HALF[1] as f32,
             (palm_len / 2.0) as f32,
         )
-            .position(to_pose(&Isometry3::translation(0.0, 0.0, palm_len / 2.0)))
-            .density(0.0)
-            .friction(0.5);
+        .position(to_pose(&Isometry3::translation(0.0, 0.0, palm_len / 2.0)))
+        .density(0.0)
+        .friction(0.5);
         let palm = w
             .colliders
             .insert_with_parent(palm, flange_body, &mut w.bodies);

@@ -128,6 +128,9 @@ pub(super) fn closed_width(f: &PartFrames) -> f64 {
     })
 }
 
+/// The depth of the shallower box grasps, as a fraction of the usual one.
+const SHALLOW: f64 = 0.6;
+
 /// Grasps synthesised for a box (half extents `h`, centred at `centre` in the part frame): from
 /// each of its six faces, the pads on either pair of side faces that fits the stroke, the tool
 /// centre point `depth` below the face (or at the centre for a thin box).
@@ -295,8 +298,11 @@ impl RapierBackend<'_> {
         let spec = &self.options.gripper;
         match &p.shape {
             Some(Shape::Box { size, pose }) => {
-                for b in box_grasps(pose, &(size / 2.0), spec.stroke, depth) {
-                    given.push(com.inverse() * b);
+                // Also held by less of its end: a part standing 15 mm out of its parent.
+                for d in [depth, SHALLOW * depth] {
+                    for b in box_grasps(pose, &(size / 2.0), spec.stroke, d) {
+                        given.push(com.inverse() * b);
+                    }
                 }
             }
             // A cylinder from its side too: held by its lower part, it leaves its top free.
