@@ -2,7 +2,8 @@
 //! (simulated seconds per wall-clock second) of the switch, the block world, the BDU and the WRS
 //! 2020 unit run in physics as far as they get, one thread, with the set-up (convex decompositions) apart.
 //! `cargo bench --bench execution -- faults [FIXTURE]` instead runs the fault-injection
-//! experiment: 20 seeded runs of `fixtures/thesis/FIXTURE.json` (default `bdu`) with ±2 mm
+//! experiment: 20 seeded runs of `fixtures/thesis/FIXTURE.json` (default `bdu`; a FIXTURE with a
+//! `/` is a path under `fixtures/`, e.g. `o2ac/peg_board`) with ±2 mm
 //! kitting pose noise and one forced slip each, counting the runs that complete.
 
 use std::path::{Path, PathBuf};
@@ -48,7 +49,11 @@ fn main() {
         let mut complete = 0;
         for seed in 1..=20u64 {
             let r = run(
-                &root.join(format!("fixtures/thesis/{fixture}.json")),
+                &if fixture.contains('/') {
+                    root.join("fixtures").join(fixture)
+                } else {
+                    root.join(format!("fixtures/thesis/{fixture}.json"))
+                },
                 RapierOptions {
                     seed,
                     part_noise: 2e-3,
