@@ -246,7 +246,7 @@ impl RapierBackend<'_> {
                 }
                 let turn = self.kitting_turn(arm, k);
                 self.in_place.clear();
-                if let (Some((_, false)), Some(&Some((other, part)))) = (turn, self.partner.get(k)) {
+                if let (Some((_, false)), Some(&Some((other, part)))) = (turn, self.partner.held.get(k)) {
                     self.crowded.push(format!(
                         "look-ahead: no grasp of {} by the {} arm leaves the {} arm room to put {} on it while it holds it (the plan holds it until secured; blocked there, the dispatcher has it let go of first)",
                         self.asm.parts[k].name,
@@ -458,6 +458,46 @@ pub(super) fn first_insertions(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_thin_flat_part_is_held_over_its_whole_thickness() {
+        // A 4 mm disc, radius 70 mm, taken from its top face at its centre: the grasp frame's Z
+        // points out of the face (towards the gripper), so deeper is along −Z.
+        let disc = Shape::Cylinder {
+            radius: 0.07,
+            height: 0.004,
+            pose: Isometry3::identity(),
+        };
+        let from_top = Isometry3::from_parts(
+            Translation3::identity(),
+            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), PI),
+        );
+        let g = deepened(Some(&disc), &from_top, 0.03);
+        // The tips 0.5 mm above the far (bottom) face: 1.5 mm below the centre.
+        assert!((g.translation.vector.z + 0.0015).abs() < 1e-12, "{g}");
+        assert!(g.rotation.angle_to(&from_top.rotation) < 1e-12);
+        // Across its round side it is left at its widest place.
+        let from_side = Isometry3::from_parts(
+            Translation3::identity(),
+            UnitQuaternion::from_axis_angle(&Vector3::y_axis(), FRAC_PI_2),
+        );
+        assert_eq!(deepened(Some(&disc), &from_side, 0.03), from_side);
+        // A 40 mm block is thicker than the 30 mm pads are long: left as it is.
+        let block = Shape::Box {
+            size: Vector3::new(0.04, 0.04, 0.04),
+            pose: Isometry3::identity(),
+        };
+        assert_eq!(deepened(Some(&block), &from_top, 0.03), from_top);
+        // A 10 mm plate: the palm must stay clear of its top, so the tips go 9.5 mm down from the
+        // top face at most (here the grasp point starts on the face: 4.5 mm below the centre).
+        let plate = Shape::Box {
+            size: Vector3::new(0.05, 0.05, 0.01),
+            pose: Isometry3::identity(),
+        };
+        let on_face = Translation3::new(0.0, 0.0, 0.005) * from_top;
+        let g = deepened(Some(&plate), &on_face, 0.03);
+        assert!((g.translation.vector.z + 0.0045).abs() < 1e-12, "{g}");
+    }
 
     #[test]
     fn side_grasps_come_radially_and_close_across_the_diameter() {

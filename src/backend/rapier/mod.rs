@@ -133,8 +133,8 @@ pub struct RapierBackend<'a> {
     ahead: Vec<Option<(usize, Vec<usize>)>>,
     /// Before the cell is built (kitting turns): parts taken as in place besides the grounded.
     in_place: Vec<usize>,
-    /// Per part, the (arm, part) the other arm puts on it while it is held ([`partners`]).
-    partner: Vec<Option<(usize, usize)>>,
+    /// Where the other arm puts a part on a held one ([`partners::Partners`]).
+    partner: partners::Partners,
     /// What collision checks assume instead of the cell as it is (look-ahead, blocking).
     hypothesis: partners::Hypothesis,
     /// Look-ahead findings of the last kitting scene: held parts that leave no room.
@@ -185,7 +185,7 @@ impl<'a> RapierBackend<'a> {
             kitting: Vec::new(),
             ahead: Vec::new(),
             in_place: Vec::new(),
-            partner: Vec::new(),
+            partner: partners::Partners::default(),
             hypothesis: partners::Hypothesis::default(),
             crowded: Vec::new(),
         }

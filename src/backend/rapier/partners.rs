@@ -22,11 +22,22 @@ pub(super) struct Hypothesis {
     pub let_go: Cell<Option<usize>>,
 }
 
-/// Per part, the (arm, part) that the other arm inserts onto it while the arm that inserted it
-/// still holds it, the first time this happens in `seq`; `None` for every other part.
-pub(super) fn partners(asm: &Assembly, seq: &SkillSequence) -> Vec<Option<(usize, usize)>> {
+/// Where the plan has one arm hold a part while the other arm puts a part on it.
+#[derive(Debug, Clone, Default)]
+pub(super) struct Partners {
+    /// Per part, the (arm, part) that the other arm inserts onto it while the arm that inserted
+    /// it still holds it in place, the first time this happens; `None` for every other part.
+    pub held: Vec<Option<(usize, usize)>>,
+    /// Per part, whether the other arm inserts a part onto it while it is held in the air (a
+    /// subassembly built between the arms, e.g. the perfume's spring on its straw).
+    pub in_air: Vec<bool>,
+}
+
+/// The [`Partners`] of `seq`.
+pub(super) fn partners(asm: &Assembly, seq: &SkillSequence) -> Partners {
     let index = |name: Option<&str>| name.and_then(|n| asm.parts.iter().position(|p| p.name == n));
     let mut out = vec![None; asm.parts.len()];
+    let mut in_air = vec![false; asm.parts.len()];
     // Per arm: the part it holds and whether that part is inserted yet.
     let mut holding: Vec<Option<(usize, bool)>> = vec![None; seq.cell.arms.len()];
     for s in &seq.skills {
@@ -41,11 +52,13 @@ pub(super) fn partners(asm: &Assembly, seq: &SkillSequence) -> Vec<Option<(usize
             SkillKind::Release => holding[arm] = None,
             SkillKind::Insert | SkillKind::Screw | SkillKind::Shift => {
                 if let Some(onto) = index(s.onto()) {
-                    let held =
-                        (0..holding.len()).any(|a| a != arm && holding[a] == Some((onto, true)));
-                    if held {
+                    let held_by = |inserted: bool| {
+                        (0..holding.len()).any(|a| a != arm && holding[a] == Some((onto, inserted)))
+                    };
+                    if held_by(true) {
                         out[onto].get_or_insert((arm, k));
                     }
+                    in_air[onto] |= held_by(false);
                 }
                 if holding[arm].is_some_and(|(h, _)| h == k) {
                     holding[arm] = if s.kind == SkillKind::Screw {
@@ -58,7 +71,7 @@ pub(super) fn partners(asm: &Assembly, seq: &SkillSequence) -> Vec<Option<(usize
             _ => {}
         }
     }
-    out
+    Partners { held: out, in_air }
 }
 
 impl RapierBackend<'_> {
@@ -66,7 +79,7 @@ impl RapierBackend<'_> {
     /// its part on `k` ([`partners`]): some grasp of that part reaches its goal and pre-contact
     /// poses with `arm` standing where it holds `k`. True where no other arm comes.
     pub(super) fn leaves_room(&self, arm: usize, k: usize, f: &PartFrames) -> bool {
-        let Some(&Some((other, part))) = self.partner.get(k) else {
+        let Some(&Some((other, part))) = self.partner.held.get(k) else {
             return true;
         };
         let tcp = self.options.gripper.tcp;
@@ -111,5 +124,41 @@ impl RapierBackend<'_> {
         self.hypothesis.posture.set(None);
         self.hypothesis.let_go.set(None);
         free.then_some((holder, held))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::interpret::Cell;
+    use crate::store::KnowledgeBase;
+
+    fn partners_of(fixture: &str) -> (Assembly, Partners) {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(fixture);
+        let loaded = crate::import::load_document(&path).unwrap();
+        let kb = KnowledgeBase::new().unwrap();
+        let s = kb
+            .insert_assembly(&loaded.assembly, &loaded.analysis, false)
+            .unwrap();
+        let g = kb.resolve_assembly(&s.graph).unwrap();
+        crate::plan::plan_assembly(&kb, &g).unwrap();
+        let seq = crate::interpret::interpret(&kb, &g, &Cell::with_arms(2)).unwrap();
+        let p = partners(&loaded.assembly, &seq);
+        (loaded.assembly, p)
+    }
+
+    #[test]
+    fn a_part_held_in_place_and_one_held_in_the_air_are_told_apart() {
+        let index = |asm: &Assembly, n: &str| asm.parts.iter().position(|p| p.name == n).unwrap();
+        // The switch: the left arm holds the Baton in its case while the right puts the pin in.
+        let (asm, p) = partners_of("fixtures/thesis/switch.json");
+        let (baton, pin) = (index(&asm, "Baton:1"), index(&asm, "Pin:1"));
+        assert_eq!(p.held[baton], Some((1, pin)));
+        assert!(p.in_air.iter().all(|&a| !a));
+        // The perfume: the right arm holds the straw in the air while the left puts the spring on.
+        let (asm, p) = partners_of("fixtures/thesis/perfume.json");
+        let straw = index(&asm, "Straw:1");
+        assert!(p.in_air[straw]);
+        assert_eq!(p.held[straw], None);
     }
 }

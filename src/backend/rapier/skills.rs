@@ -385,15 +385,19 @@ impl RapierBackend<'_> {
     }
 
     /// Carries a held part to the arm's standby pose: in its assembled orientation, above the
-    /// build point on the arm's side (where the other arm can put parts on it). Stays where it
-    /// is if the standby pose is out of reach.
+    /// build point on the arm's side, or right above it where the other arm will put a part on
+    /// it there (within both arms' reach). Stays where it is if the standby pose is out of reach.
     fn standby(&mut self, arm: usize, k: usize) -> Result<(), Failure> {
         let Some(seen) = self.world()?.pose(k) else {
             return Ok(());
         };
         let build = self.cell.assembly_location.translation.vector;
         let base = self.arms[arm].base.translation.vector;
-        let side = Vector3::new(base.x - build.x, 0.0, 0.0).normalize() * 0.12;
+        let side = if self.partner.in_air.get(k).copied().unwrap_or(false) {
+            Vector3::zeros()
+        } else {
+            Vector3::new(base.x - build.x, 0.0, 0.0).normalize() * 0.12
+        };
         let rotation = self.cell.assembly_location.rotation * self.asm.parts[k].pose.rotation;
         let com = self.asm.parts[k].center_of_mass.coords;
         let at = build + side + Vector3::new(0.0, 0.0, STANDBY_HEIGHT) - rotation * com;
