@@ -16,46 +16,6 @@ use super::RapierBackend;
 use crate::kinematics::poses::{self, PartFrames};
 use crate::model::Shape;
 
-/// How far the pad tips stay above the far side of a thin part, metres.
-const TIP_CLEARANCE: f64 = 5e-4;
-
-/// `grasp` (part frame) moved along its approach so that the pads hold a flat part thinner
-/// than they are long (a box, a disc taken from a face) over its whole thickness: the tips
-/// just short of its far side, the palm still clear of its near side. A grasp point at the
-/// middle of a 4 mm disc leaves 2 mm of rim between the pads; one rides over it as they close.
-/// Thicker parts, round sides and meshes are left as they are.
-fn deepened(shape: Option<&Shape>, grasp: &Isometry3<f64>, pad_length: f64) -> Isometry3<f64> {
-    let d = grasp.rotation * Vector3::z();
-    let (centre, half) = match shape {
-        Some(Shape::Box { size, pose }) => {
-            let l = pose.rotation.inverse() * d;
-            let half = (l.x.abs() * size.x + l.y.abs() * size.y + l.z.abs() * size.z) / 2.0;
-            (pose.translation.vector, half)
-        }
-        Some(Shape::Cylinder { height, pose, .. }) => {
-            // Only a disc taken from a face: across a round side the widest place, where
-            // the pads hold it, is its middle.
-            let l = pose.rotation.inverse() * d;
-            if l.z.abs() < 0.99 {
-                return *grasp;
-            }
-            (pose.translation.vector, height / 2.0)
-        }
-        _ => return *grasp,
-    };
-    if 2.0 * half >= pad_length {
-        return *grasp;
-    }
-    // Distances from the grasp point along the approach to the part's near and far sides.
-    let along = (centre - grasp.translation.vector).dot(&d);
-    let (near, far) = (along - half, along + half);
-    let shift = (far - TIP_CLEARANCE).min(near + pad_length - TIP_CLEARANCE);
-    if shift <= 0.0 {
-        return *grasp;
-    }
-    grasp * Translation3::new(0.0, 0.0, shift)
-}
-
 /// The shape's symmetries (part frame): turns about its centre that map it onto itself.
 fn symmetries(shape: Option<&Shape>) -> Vec<Isometry3<f64>> {
     let turns: Vec<UnitQuaternion<f64>> = match shape {
@@ -317,11 +277,6 @@ impl RapierBackend<'_> {
             }
             _ => {}
         }
-        let pad_length = self.options.gripper.pad[2];
-        let given: Vec<Isometry3<f64>> = given
-            .into_iter()
-            .map(|g| com.inverse() * deepened(p.shape.as_ref(), &(com * g), pad_length))
-            .collect();
         let mut out = Vec::new();
         let flip = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), PI);
         let images: Vec<Isometry3<f64>> = std::iter::once(Isometry3::identity())
@@ -458,46 +413,6 @@ pub(super) fn first_insertions(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn a_thin_flat_part_is_held_over_its_whole_thickness() {
-        // A 4 mm disc, radius 70 mm, taken from its top face at its centre: the grasp frame's Z
-        // points out of the face (towards the gripper), so deeper is along −Z.
-        let disc = Shape::Cylinder {
-            radius: 0.07,
-            height: 0.004,
-            pose: Isometry3::identity(),
-        };
-        let from_top = Isometry3::from_parts(
-            Translation3::identity(),
-            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), PI),
-        );
-        let g = deepened(Some(&disc), &from_top, 0.03);
-        // The tips 0.5 mm above the far (bottom) face: 1.5 mm below the centre.
-        assert!((g.translation.vector.z + 0.0015).abs() < 1e-12, "{g}");
-        assert!(g.rotation.angle_to(&from_top.rotation) < 1e-12);
-        // Across its round side it is left at its widest place.
-        let from_side = Isometry3::from_parts(
-            Translation3::identity(),
-            UnitQuaternion::from_axis_angle(&Vector3::y_axis(), FRAC_PI_2),
-        );
-        assert_eq!(deepened(Some(&disc), &from_side, 0.03), from_side);
-        // A 40 mm block is thicker than the 30 mm pads are long: left as it is.
-        let block = Shape::Box {
-            size: Vector3::new(0.04, 0.04, 0.04),
-            pose: Isometry3::identity(),
-        };
-        assert_eq!(deepened(Some(&block), &from_top, 0.03), from_top);
-        // A 10 mm plate: the palm must stay clear of its top, so the tips go 9.5 mm down from the
-        // top face at most (here the grasp point starts on the face: 4.5 mm below the centre).
-        let plate = Shape::Box {
-            size: Vector3::new(0.05, 0.05, 0.01),
-            pose: Isometry3::identity(),
-        };
-        let on_face = Translation3::new(0.0, 0.0, 0.005) * from_top;
-        let g = deepened(Some(&plate), &on_face, 0.03);
-        assert!((g.translation.vector.z + 0.0045).abs() < 1e-12, "{g}");
-    }
 
     #[test]
     fn side_grasps_come_radially_and_close_across_the_diameter() {
