@@ -16,6 +16,13 @@ use crate::model::{Aabb, Assembly, Part};
 /// Gap between parts in a tray, metres.
 const KITTING_GAP: f64 = 0.03;
 
+/// The room beside a part `width` wide along a tray row for a gripper taking it from above:
+/// the palm reaches past a part narrower than itself (beside a 24 mm shaft, 33 mm), and on a
+/// low part it comes down past a tall neighbour's top; plus the planner's 5 mm margin and 1 mm.
+fn palm_room(width: f64) -> f64 {
+    (super::physics::PALM_HALF[0] + 0.006 - width / 2.0).max(0.0)
+}
+
 /// The cell's layout.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Workcell {
@@ -230,9 +237,13 @@ impl Workcell {
         delivered_in: &[Option<usize>],
         turns: &[Option<UnitQuaternion<f64>>],
     ) -> Vec<Isometry3<f64>> {
-        // Per tray: x cursor, y of the current row, depth of the current row.
-        let mut cursor: Vec<(f64, f64, f64)> =
-            self.trays.iter().map(|(x, y)| (x[0], y[0], 0.0)).collect();
+        // Per tray: x cursor, y of the current row, depth of the current row, the room the last
+        // part's gripper needs beyond it along the row.
+        let mut cursor: Vec<(f64, f64, f64, f64)> = self
+            .trays
+            .iter()
+            .map(|(x, y)| (x[0], y[0], 0.0, 0.0))
+            .collect();
         asm.parts
             .iter()
             .enumerate()
@@ -258,8 +269,12 @@ impl Workcell {
                     };
                     let (sx, sy) = ((xr[1] - xr[0]).signum(), (yr[1] - yr[0]).signum());
                     let mut c = *c;
+                    if c.0 != xr[0] {
+                        // Room for the palm of whichever gripper takes this part or the last.
+                        c.0 += sx * (c.3.max(palm_room(size.x)) - KITTING_GAP).max(0.0);
+                    }
                     if (c.0 + sx * size.x - xr[1]) * sx > 0.0 && c.0 != xr[0] {
-                        c = (xr[0], c.1 + sy * (c.2 + KITTING_GAP), 0.0);
+                        c = (xr[0], c.1 + sy * (c.2 + KITTING_GAP), 0.0, 0.0);
                     }
                     if (c.1 + sy * size.y - yr[1]) * sy <= 0.0 {
                         chosen = Some((t, c));
@@ -279,6 +294,7 @@ impl Workcell {
                 let (x0, y0) = (c.0.min(c.0 + sx * size.x), c.1.min(c.1 + sy * size.y));
                 let at = Vector3::new(x0 - b.min.x, y0 - b.min.y, -b.min.z);
                 c.0 += sx * (size.x + KITTING_GAP);
+                c.3 = palm_room(size.x);
                 Isometry3::from_parts(Translation3::from(at), rotation)
             })
             .collect()

@@ -138,7 +138,9 @@ fn shape(s: &Shape) -> Option<(SharedShape, Isometry3<f64>)> {
             let n = 24;
             let points: Vec<Vector> = (0..2 * n)
                 .map(|i| {
-                    let a = (i % n) as f64 * std::f64::consts::TAU / n as f64;
+                    // Facets (not edges) face ±X and ±Y: a cylinder lying in a quarter-turn
+                    // orientation rests on a facet instead of rolling 7.5° off an edge.
+                    let a = ((i % n) as f64 + 0.5) * std::f64::consts::TAU / n as f64;
                     let z = if i < n { -height / 2.0 } else { height / 2.0 };
                     Vector::new(
                         (radius * a.cos()) as f32,

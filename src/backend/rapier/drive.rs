@@ -159,8 +159,21 @@ impl RapierBackend<'_> {
                 self.arms[arm].name, p.x, p.y, p.z, z.x, z.y, z.z
             );
         }
-        let q = self.ik_free(arm, flange, &[])?;
-        self.move_joints(arm, &q)
+        self.move_to_opening(arm, flange, None)
+    }
+
+    /// [`Self::move_to`] planned with `arm`'s gripper at `opening` (m; `None`: as it is now):
+    /// the opening just commanded, which the pads reach while the arm sets off.
+    pub(super) fn move_to_opening(
+        &mut self,
+        arm: usize,
+        flange: &Isometry3<f64>,
+        opening: Option<f64>,
+    ) -> Result<(), Failure> {
+        let q = self.ik_free_opening(arm, flange, &[], opening)?;
+        let start = self.arms[arm].q;
+        let path = self.plan_path(arm, &start, &q, opening)?;
+        self.follow(arm, &path, 1.0)
     }
 
     /// The collision-free configuration reaching `flange` nearest the arm's command: the
@@ -223,18 +236,19 @@ impl RapierBackend<'_> {
     /// A joint-space move of `arm` to `goal`.
     pub(super) fn move_joints(&mut self, arm: usize, goal: &Joints) -> Result<(), Failure> {
         let start = self.arms[arm].q;
-        let path = self.plan_path(arm, &start, goal)?;
+        let path = self.plan_path(arm, &start, goal, None)?;
         self.follow(arm, &path, 1.0)
     }
 
-    /// The collision-checked joint path from `start` to `goal`.
+    /// The collision-checked joint path from `start` to `goal`, `arm`'s gripper at `opening`.
     fn plan_path(
         &mut self,
         arm: usize,
         start: &Joints,
         goal: &Joints,
+        opening: Option<f64>,
     ) -> Result<Vec<Joints>, Failure> {
-        let scene = self.collision_scene(arm, None);
+        let scene = self.collision_scene(arm, opening);
         let others: Vec<Joints> = self.arms.iter().map(|a| a.q).collect();
         let options = motion::PlanOptions {
             rrt: motion::RrtOptions {

@@ -315,14 +315,13 @@ impl RapierBackend<'_> {
             poses::grasp_approach(pose, f, super::skills::MARGIN).is_ok_and(|a| {
                 let distant = poses::flange_target(&a.distant, tcp);
                 let exact = poses::flange_target(&a.exact, tcp);
-                self.ik_free(arm, &distant, &[p.name.as_str()]).is_ok()
+                // Both with the pads as the grasp opens them (a gripper left wide open by the
+                // last release would hit the tray neighbours where the opened one does not).
+                let open = Some(open_width(self, f));
+                self.ik_free_opening(arm, &distant, &[p.name.as_str()], open)
+                    .is_ok()
                     && self
-                        .ik_free_opening(
-                            arm,
-                            &exact,
-                            &[p.name.as_str(), "table"],
-                            Some(open_width(self, f)),
-                        )
+                        .ik_free_opening(arm, &exact, &[p.name.as_str(), "table"], open)
                         .is_ok()
             })
         };

@@ -300,8 +300,14 @@ impl RapierBackend<'_> {
         let tcp = self.options.gripper.tcp;
         let stroke = self.options.gripper.stroke;
         let open = super::grasps::open_width(self, &frames);
+        // Planned with the pads at the opening just commanded: a gripper left wide open by the
+        // last release would otherwise hit the tray neighbours the opened one clears.
         self.world()?.set_opening(arm, open);
-        self.move_to(arm, &poses::flange_target(&approach.distant, tcp))?;
+        self.move_to_opening(
+            arm,
+            &poses::flange_target(&approach.distant, tcp),
+            Some(open),
+        )?;
         self.move_straight(arm, &poses::flange_target(&approach.exact, tcp), SLOW)?;
         self.world()?.set_opening(arm, 0.0);
         let mut touching = [false; 2];
