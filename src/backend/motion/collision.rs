@@ -11,6 +11,12 @@ use crate::kinematics::{Joints, Ur};
 
 /// The index [`ArmModel::shapes`] gives the tool's shapes (links are 0…6).
 pub const TOOL: usize = 7;
+/// The index [`ArmModel::shapes`] gives the finger pads' shapes.
+pub const PADS: usize = 8;
+/// How close a finger pad may come to an obstacle or a held part, metres: the pads are exact boxes whose
+/// tips close on parts among others (a screw head standing 4 mm out of its plate is held by
+/// its last 3 mm), where the arm's margin would keep them off every part they must reach.
+pub const PAD_MARGIN: f64 = 0.0005;
 
 /// The real UR5's shoulder offset along the joint-2 axis, metres: where the upper arm runs.
 const SHOULDER_OFFSET: f64 = 0.13585;
@@ -39,6 +45,9 @@ pub struct ArmModel {
     pub base: Isometry3<f64>,
     /// Gripper shapes, each posed in the flange frame (DH frame 6).
     pub tool: Vec<(Isometry3<f64>, SharedShape)>,
+    /// The finger pads, posed in the flange frame: like [`ArmModel::tool`], but kept only
+    /// [`PAD_MARGIN`] off obstacles and the parts the other arms hold.
+    pub pads: Vec<(Isometry3<f64>, SharedShape)>,
 }
 
 /// A static shape in the cell: a table, a fixture, a placed part.
@@ -128,6 +137,7 @@ impl ArmModel {
             ur,
             base,
             tool: Vec::new(),
+            pads: Vec::new(),
         }
     }
 
@@ -158,6 +168,8 @@ impl ArmModel {
         let flange = w(5);
         let tool = self.tool.iter();
         out.extend(tool.map(|(pose, shape)| (TOOL, flange * pose, shape.clone())));
+        let pads = self.pads.iter();
+        out.extend(pads.map(|(pose, shape)| (PADS, flange * pose, shape.clone())));
         out
     }
 }
@@ -218,7 +230,7 @@ impl CollisionWorld {
     fn name(&self, owner: Owner, held: &[Held]) -> String {
         let arm = |a: usize| self.arms.get(a).map_or("?", |m| m.name.as_str());
         match owner {
-            Owner::Link(a, TOOL) => format!("{} tool", arm(a)),
+            Owner::Link(a, TOOL | PADS) => format!("{} tool", arm(a)),
             Owner::Link(a, l) => format!("{} link {l}", arm(a)),
             Owner::Held(a, h) => format!("{} {}", arm(a), held[h].label),
             Owner::Obstacle(o) => self.obstacles[o].label.clone(),
@@ -260,9 +272,17 @@ impl CollisionWorld {
     /// collision: the check errs on the safe side).
     fn close(&self, a: &Body, b: &Body) -> bool {
         let margin = if self.margin.is_finite() {
-            self.margin.max(0.0) as f32
+            self.margin.max(0.0)
         } else {
             0.0
+        };
+        let pad = |x: &Body| matches!(x.owner, Owner::Link(_, PADS));
+        // A part: in place or in the other hand (this arm's own are not checked against it).
+        let obstacle = |x: &Body| matches!(x.owner, Owner::Obstacle(_) | Owner::Held(..));
+        let margin = if (pad(a) && obstacle(b)) || (pad(b) && obstacle(a)) {
+            margin.min(PAD_MARGIN) as f32
+        } else {
+            margin as f32
         };
         if !a.aabb.loosened(margin).intersects(&b.aabb) {
             return false;

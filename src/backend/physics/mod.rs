@@ -5,9 +5,9 @@
 //! multibodies on position motors ([`CellWorld::add_arm`]), without grippers or collision
 //! shapes yet. Parts collide through a convex decomposition of their meshes (fine for dynamics;
 //! the insertion checks use triangle meshes), primitives through their own shapes. Contacts
-//! between two parts that are mated with each other and whose collision shapes interpenetrate
-//! at their assembled poses (a tight fit, a thread, a hole the convex decomposition filled) are
-//! filtered, so they do not push each other apart (what made the thesis's Gazebo parts fly away);
+//! between two parts whose collision shapes interpenetrate at their assembled poses (mated: a
+//! tight fit, a thread, a hole the convex decomposition filled; or not: a screw through a plate
+//! without a hole on its way into the part below) are filtered, so they do not push each other apart (what made the thesis's Gazebo parts fly away);
 //! all other contacts stay on, so a part resting on its parent is held by it.
 //! Lengths are metres; rapier's tolerances are scaled to centimetre parts (`length_unit`).
 
@@ -43,7 +43,8 @@ pub struct CellWorld {
     world: PhysicsWorld,
     /// Per part, its body (`None` for a part without geometry).
     bodies: Vec<Option<RigidBodyHandle>>,
-    /// Unordered body pairs whose contacts are not computed (mated parts).
+    /// Unordered body pairs whose contacts are not computed (parts overlapping when
+    /// assembled).
     ignored: IgnoredPairs,
     /// Part pairs (parent, child) whose meshes interfere when assembled (a press fit, a thread).
     press_fits: HashSet<(usize, usize)>,
@@ -56,7 +57,7 @@ pub struct CellWorld {
 pub use arm::ArmBodies;
 pub use gripper::{GripperBodies, GripperSpec, PALM_HALF};
 
-/// Contact filter: pairs of bodies that are mated with each other.
+/// Contact filter: pairs of bodies that overlap at their assembled poses.
 #[derive(Default)]
 struct IgnoredPairs(HashSet<(RigidBodyHandle, RigidBodyHandle)>);
 
@@ -161,7 +162,7 @@ fn shape(s: &Shape) -> Option<(SharedShape, Isometry3<f64>)> {
     }
 }
 
-/// Penetration (m) beyond which two mated parts' convex decompositions count as overlapping:
+/// Penetration (m) beyond which two parts' convex decompositions count as overlapping:
 /// more than the decomposition's own inflation (about a voxel), less than a filled hole.
 const OVERLAP: f64 = 2e-3;
 
@@ -323,6 +324,34 @@ impl CellWorld {
                 press_fits.insert((r.parent, r.child));
             }
         }
+        // Parts not mated with each other that overlap when assembled cannot both reach their
+        // place with their contacts on (a screw through a plate into the base: a primitive
+        // plate has no hole).
+        let mated: HashSet<(usize, usize)> = asm
+            .relations
+            .iter()
+            .map(|r| (r.parent.min(r.child), r.parent.max(r.child)))
+            .collect();
+        let boxes: Vec<_> = asm.parts.iter().map(crate::analyze::world_aabb).collect();
+        let deep = |a: usize, b: usize| match (&boxes[a], &boxes[b]) {
+            (Some(x), Some(y)) => {
+                (0..3).all(|i| x.max[i].min(y.max[i]) - x.min[i].max(y.min[i]) > OVERLAP)
+            }
+            _ => false,
+        };
+        for a in 0..asm.parts.len() {
+            for b in a + 1..asm.parts.len() {
+                let (Some(ha), Some(hb)) = (bodies[a], bodies[b]) else {
+                    continue;
+                };
+                if mated.contains(&(a, b)) || !deep(a, b) {
+                    continue;
+                }
+                if interpenetrate(asm, &exact, &dynamic, cell, a, b) {
+                    ignored.0.insert(IgnoredPairs::key(ha, hb));
+                }
+            }
+        }
         CellWorld {
             world,
             bodies,
@@ -342,7 +371,7 @@ impl CellWorld {
         }
     }
 
-    /// The part pairs whose contacts are filtered (mated and overlapping when assembled).
+    /// The part pairs whose contacts are filtered (overlapping when assembled).
     pub fn filtered_pairs(&self) -> Vec<(usize, usize)> {
         let part = |h: RigidBodyHandle| self.bodies.iter().position(|b| *b == Some(h));
         let mut out: Vec<(usize, usize)> = self

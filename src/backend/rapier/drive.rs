@@ -14,6 +14,8 @@ use crate::kinematics::{pose_error, Joints, Ur};
 /// Largest joint step between two IK solutions of a straight move before it counts as a
 /// branch flip (the straight line passes a singularity), radians.
 const FLIP: f64 = 0.6;
+/// A straight-move step with a larger joint jump is resampled 2^this times finer.
+const SINGULAR_DEPTH: u32 = 8;
 /// Straight moves are cut into steps of at most this length (m) and angle (rad).
 const STRAIGHT_STEP: (f64, f64) = (0.005, 0.05);
 /// Samples of a straight move whose joint directions turn by less than this (rad) are passed
@@ -21,6 +23,11 @@ const STRAIGHT_STEP: (f64, f64) = (0.005, 0.05);
 const BEND: f64 = 0.35;
 /// Fine placement stops within this position (m) and angle (rad) error.
 const FINE: (f64, f64) = (1.5e-4, 0.1f64.to_radians());
+
+/// The largest joint change between two configurations, radians.
+fn joint_step(a: &Joints, b: &Joints) -> f64 {
+    (0..6).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max)
+}
 
 impl RapierBackend<'_> {
     /// Runs the physics for `seconds` with every arm holding its command.
@@ -76,9 +83,35 @@ impl RapierBackend<'_> {
         flange: &Isometry3<f64>,
         near: &Joints,
     ) -> Result<Joints, Failure> {
+        self.ik_with(arm, flange, near, &self.arms[arm].selection)
+    }
+
+    /// [`Self::ik`] on whatever branch `near` is on: the next sample of a straight move or a
+    /// turn continues the posture the arm has (which a collision-free fallback may have put
+    /// outside the half ranges), rather than jumping back into them.
+    pub(super) fn ik_tracking(
+        &self,
+        arm: usize,
+        flange: &Isometry3<f64>,
+        near: &Joints,
+    ) -> Result<Joints, Failure> {
+        let selection = crate::kinematics::Selection {
+            half_ranges: None,
+            ..self.arms[arm].selection
+        };
+        self.ik_with(arm, flange, near, &selection)
+    }
+
+    fn ik_with(
+        &self,
+        arm: usize,
+        flange: &Isometry3<f64>,
+        near: &Joints,
+        selection: &crate::kinematics::Selection,
+    ) -> Result<Joints, Failure> {
         let a = &self.arms[arm];
         Ur::UR5
-            .nearest(&(a.base.inverse() * flange), near, &a.selection)
+            .nearest(&(a.base.inverse() * flange), near, selection)
             .map_err(|e| {
                 let p = flange.translation.vector;
                 Failure::Unreachable(format!(
@@ -286,22 +319,37 @@ impl RapierBackend<'_> {
         let from = self.flange_commanded(arm);
         let (dp, da) = pose_error(&from, flange);
         let n = ((dp / STRAIGHT_STEP.0).max(da / STRAIGHT_STEP.1).ceil() as usize).max(1);
-        let mut path = vec![self.arms[arm].q];
-        for k in 1..=n {
-            let s = k as f64 / n as f64;
+        let at = |s: f64| {
             let p = from.translation.vector.lerp(&flange.translation.vector, s);
             let r = from.rotation.slerp(&flange.rotation, s);
-            let pose = Isometry3::from_parts(Translation3::from(p), r);
+            Isometry3::from_parts(Translation3::from(p), r)
+        };
+        let mut path = vec![self.arms[arm].q];
+        for k in 1..=n {
+            let (s0, s1) = ((k - 1) as f64 / n as f64, k as f64 / n as f64);
             let last = *path.last().expect("starts with the current command");
-            let q = self.ik(arm, &pose, &last)?;
-            let jump = (0..6).map(|i| (q[i] - last[i]).abs()).fold(0.0, f64::max);
-            if jump > FLIP {
-                return Err(Failure::Unreachable(format!(
-                    "{} arm: the straight move passes a singularity (a {jump:.2} rad joint jump)",
-                    self.arms[arm].name
-                )));
+            let q = self.ik_tracking(arm, &at(s1), &last)?;
+            if joint_step(&q, &last) <= FLIP {
+                path.push(q);
+                continue;
             }
-            path.push(q);
+            // Close to a wrist singularity the wrist turns fast for a short way: finer samples
+            // show whether it turns continuously (then the timing slows it down) or jumps
+            // branches (the line passes through the singularity).
+            let fine = 1 << SINGULAR_DEPTH;
+            for j in 1..=fine {
+                let last = *path.last().expect("starts with the current command");
+                let q =
+                    self.ik_tracking(arm, &at(s0 + (s1 - s0) * j as f64 / fine as f64), &last)?;
+                let jump = joint_step(&q, &last);
+                if jump > FLIP / 4.0 {
+                    return Err(Failure::Unreachable(format!(
+                        "{} arm: the straight move passes a singularity (a {jump:.2} rad joint jump)",
+                        self.arms[arm].name
+                    )));
+                }
+                path.push(q);
+            }
         }
         self.follow_smooth(arm, &path, scale)
     }

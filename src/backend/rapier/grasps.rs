@@ -78,6 +78,45 @@ fn side_grasps(
     out
 }
 
+/// How deep the pads reach over the end of a cylinder at least: a screw head standing 4 mm
+/// out of its plate is held by its last 3 mm.
+const END_SHALLOW: f64 = 0.003;
+
+/// Whether a cylinder stands steadily on an end face (no taller than twice its diameter) and
+/// is more than a disc (a disc is taken across its diameter from the side): such a part can
+/// wait standing in its tray and be taken along its axis.
+fn stands_on_end(radius: f64, height: f64) -> bool {
+    radius < height && height <= 4.0 * radius
+}
+
+/// Grasps synthesised along the axis of a cylinder (axis along Z of `centre`, in the part
+/// frame): the gripper coming at either end face, the pads closing across the diameter, the
+/// tool centre point `depth` below the face and also only [`END_SHALLOW`] below it (what a
+/// screw going into a plate leaves out to hold; the pads must not reach the table under a
+/// standing part either).
+fn end_grasps(centre: &Isometry3<f64>, height: f64, depth: f64) -> Vec<Isometry3<f64>> {
+    let deep = depth.min(height - END_SHALLOW);
+    let mut depths = vec![END_SHALLOW];
+    if deep > END_SHALLOW + 1e-4 {
+        depths.insert(0, deep);
+    }
+    let mut out = Vec::new();
+    for sign in [1.0, -1.0] {
+        // The gripper comes from +Z of the grasp frame: out of the end face; the pads close
+        // along X, across the diameter.
+        let rotation = if sign > 0.0 {
+            UnitQuaternion::identity()
+        } else {
+            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), PI)
+        };
+        for &d in &depths {
+            let at = Vector3::z() * sign * (height / 2.0 - d);
+            out.push(centre * Isometry3::from_parts(Translation3::from(at), rotation));
+        }
+    }
+    out
+}
+
 /// The gripper's opening when closed on a part held with `f`: the part's width along the
 /// grasp's X axis (its bounding box).
 pub(super) fn closed_width(f: &PartFrames) -> f64 {
@@ -233,6 +272,29 @@ impl RapierBackend<'_> {
         let mut best: Option<(f64, Isometry3<f64>, bool)> = None;
         for g in self.grasp_candidates(k) {
             let f = frames.with_grasp(g);
+            if std::env::var("DBG_KT").is_ok_and(|v| v == p.name) {
+                let tcp = self.options.gripper.tcp;
+                for (what, pose) in [
+                    ("final", Some(final_pose)),
+                    ("distant", self.insertion_distant(k)),
+                ] {
+                    let Some(pose) = pose else { continue };
+                    let e = poses::grasp_target(&pose, &f);
+                    let fl = poses::flange_target(&e, tcp);
+                    let a = e.rotation * Vector3::x();
+                    eprintln!(
+                        "KT {} {what}: g {:?} approach ({:.2} {:.2} {:.2}) flange {:.3?}: {:?}",
+                        p.name,
+                        g.translation.vector.as_slice(),
+                        a.x,
+                        a.y,
+                        a.z,
+                        fl.translation.vector.as_slice(),
+                        self.ik_free_opening(arm, &fl, &[p.name.as_str()], Some(closed_width(&f)))
+                            .err()
+                    );
+                }
+            }
             if !self.fits_alone(arm, k, &f) {
                 continue;
             }
@@ -273,6 +335,12 @@ impl RapierBackend<'_> {
             }) if 2.0 * radius <= spec.stroke => {
                 for b in side_grasps(pose, *radius, *height, spec.pad[1] / 2.0, depth) {
                     given.push(com.inverse() * b);
+                }
+                // A short one also along its axis (it waits standing in its tray).
+                if stands_on_end(*radius, *height) {
+                    for b in end_grasps(pose, *height, depth) {
+                        given.push(com.inverse() * b);
+                    }
                 }
             }
             _ => {}
@@ -438,5 +506,29 @@ mod tests {
         }
         // A cylinder shorter than the pads' width is taken at its middle only.
         assert_eq!(side_grasps(&centre, 0.005, 0.015, 0.01, 0.015).len(), 4);
+    }
+
+    #[test]
+    fn end_grasps_come_along_the_axis_and_leave_the_far_end_clear() {
+        // A screw 14 mm long, radius 3.5 mm, its axis along Z through the origin.
+        let centre = Isometry3::identity();
+        assert!(stands_on_end(0.0035, 0.014));
+        assert!(!stands_on_end(0.03, 0.001), "a disc is not stood on end");
+        assert!(!stands_on_end(0.0015, 0.08), "a straw falls over");
+        let grasps = end_grasps(&centre, 0.014, 0.015);
+        // Both ends × (deep: 11 mm, the far end's 3 mm left clear; shallow: 3 mm).
+        assert_eq!(grasps.len(), 4);
+        for g in &grasps {
+            let z = g.rotation * Vector3::z();
+            assert!((z.z.abs() - 1.0).abs() < 1e-12, "along the axis: {z}");
+            // The tool centre point on the axis, `d` below the end face it comes at.
+            let p = g.translation.vector;
+            assert!(p.x.abs() < 1e-12 && p.y.abs() < 1e-12, "{p}");
+            let d = 0.007 - p.z * z.z;
+            assert!(
+                (d - 0.011).abs() < 1e-12 || (d - 0.003).abs() < 1e-12,
+                "{d}"
+            );
+        }
     }
 }

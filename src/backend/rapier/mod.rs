@@ -391,7 +391,7 @@ impl<'a> RapierBackend<'a> {
 
     /// Whether part `k` is at its assembled pose (in the snapshot it was placed for) relative to
     /// the grounded part.
-    fn at_final(&self, k: usize) -> bool {
+    pub(super) fn at_final(&self, k: usize) -> bool {
         let (Some(w), Some(g)) = (&self.world, self.asm.parts.iter().position(|p| p.grounded))
         else {
             return false;
@@ -591,7 +591,7 @@ impl RapierBackend<'_> {
             .collect();
         if !filtered.is_empty() {
             self.findings.push(format!(
-                "contacts filtered (mated, overlapping when assembled): {}",
+                "contacts filtered (overlapping when assembled): {}",
                 filtered.join(", ")
             ));
         }

@@ -75,18 +75,15 @@ impl RapierBackend<'_> {
                     ),
                 )
             };
-            vec![
-                (
-                    Isometry3::translation(0.0, 0.0, palm_len / 2.0),
-                    SharedShape::cuboid(
-                        crate::backend::physics::PALM_HALF[0] as f32,
-                        crate::backend::physics::PALM_HALF[1] as f32,
-                        (palm_len / 2.0) as f32,
-                    ),
+            let palm = (
+                Isometry3::translation(0.0, 0.0, palm_len / 2.0),
+                SharedShape::cuboid(
+                    crate::backend::physics::PALM_HALF[0] as f32,
+                    crate::backend::physics::PALM_HALF[1] as f32,
+                    (palm_len / 2.0) as f32,
                 ),
-                pad(1.0),
-                pad(-1.0),
-            ]
+            );
+            (vec![palm], vec![pad(1.0), pad(-1.0)])
         };
         let arms = self
             .arms
@@ -98,8 +95,10 @@ impl RapierBackend<'_> {
                     .or_else(|| self.world.as_ref().and_then(|w| w.opening(i)))
                     .unwrap_or(spec.stroke)
                     .clamp(0.0, spec.stroke);
+                let (tool, pads) = tool(opening);
                 ArmModel {
-                    tool: tool(opening),
+                    tool,
+                    pads,
                     ..ArmModel::new(&a.name, Ur::UR5, a.base)
                 }
             })
@@ -506,6 +505,31 @@ impl RapierBackend<'_> {
         if let Some(j) = joint {
             self.links.insert(k, (onto, j));
         }
+        if screwed {
+            self.clamp(k, onto)?;
+        }
+        Ok(())
+    }
+
+    /// A screw tightened into `onto` clamps what it passes through on the way (a plate between
+    /// its head and the part below; their contacts are filtered, so nothing else would hold
+    /// it): each such part that is in its place is fixed to `onto` where it is.
+    fn clamp(&mut self, screw: usize, onto: usize) -> Result<(), Failure> {
+        let clamped: Vec<usize> = (0..self.asm.parts.len())
+            .filter(|&j| j != screw && j != onto && !self.asm.parts[j].grounded)
+            .filter(|j| !self.links.contains_key(j))
+            .filter(|&j| self.world.as_ref().is_some_and(|w| w.is_filtered(screw, j)))
+            .filter(|&j| self.at_final(j))
+            .collect();
+        for j in clamped {
+            let world = self.world()?;
+            let (Some(base), Some(part)) = (world.pose(onto), world.pose(j)) else {
+                continue;
+            };
+            if let Some(joint) = world.attach_at(onto, j, &(base.inverse() * part)) {
+                self.links.insert(j, (onto, joint));
+            }
+        }
         Ok(())
     }
 
@@ -544,7 +568,7 @@ impl RapierBackend<'_> {
             let s = direction * step as f64 / TURN_STEPS as f64;
             let pose = Self::screwed(&begin, point, axis, s * std::f64::consts::TAU, s * pitch);
             let last = *path.last().expect("starts with the command");
-            path.push(self.ik(arm, &pose, &last)?);
+            path.push(self.ik_tracking(arm, &pose, &last)?);
         }
         self.follow_smooth(arm, &path, SLOW)
     }
