@@ -110,21 +110,66 @@ impl Workcell {
     /// The default cell with the assembly centred on the build point (0, 0.05), its lowest point
     /// on the pedestal.
     pub fn for_assembly(asm: &Assembly) -> Workcell {
+        Workcell::for_assembly_turned(asm, 0.0)
+    }
+
+    /// [`Workcell::for_assembly`] with the assembly turned by `yaw` (radians) about the
+    /// vertical.
+    pub fn for_assembly_turned(asm: &Assembly, yaw: f64) -> Workcell {
         let mut cell = Workcell::default();
+        let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw);
         let boxes: Vec<Aabb> = asm
             .parts
             .iter()
-            .filter_map(crate::analyze::world_aabb)
+            .filter_map(|p| {
+                let mut q = p.clone();
+                q.pose = Isometry3::from_parts(Translation3::identity(), turn) * p.pose;
+                crate::analyze::world_aabb(&q)
+            })
             .collect();
         if let Some(first) = boxes.first() {
             let (min, max) = boxes.iter().fold((first.min, first.max), |(lo, hi), b| {
                 (lo.inf(&b.min), hi.sup(&b.max))
             });
             let centre = nalgebra::center(&min, &max);
-            cell.assembly_location =
-                Isometry3::translation(-centre.x, 0.05 - centre.y, cell.pedestal - min.z);
+            let at = Translation3::new(-centre.x, 0.05 - centre.y, cell.pedestal - min.z);
+            cell.assembly_location = Isometry3::from_parts(at, turn);
         }
         cell
+    }
+
+    /// The quarter turn about the vertical (0, 90, 180 or 270°, the first best) that best
+    /// presents the assembly to the arms: every insertion that is not vertical scores how far
+    /// its direction (`directions`: in the assembly frame, with the index of the arm making
+    /// it) points away from that arm's base across the build point. An arm reaches out along
+    /// its tool; a tool pointing back at the arm's base or across the line of the two bases
+    /// (where a UR5's wrist is singular: the insertions of a plate screwed from the front)
+    /// folds the arm into itself.
+    pub fn presenting_yaw(&self, directions: &[(Vector3<f64>, usize)]) -> f64 {
+        let build = self.assembly_location.translation.vector;
+        let score = |yaw: f64| -> f64 {
+            let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw);
+            directions
+                .iter()
+                .filter_map(|(d, arm)| {
+                    let (_, base) = self.arm_bases.get(*arm)?;
+                    let out = build - base.translation.vector;
+                    let out = Vector3::new(out.x, out.y, 0.0).try_normalize(1e-9)?;
+                    let d = turn * d;
+                    Some(Vector3::new(d.x, d.y, 0.0).dot(&out))
+                })
+                .sum()
+        };
+        let quarter = std::f64::consts::FRAC_PI_2;
+        let mut best = (0.0, score(0.0));
+        for k in 1..4 {
+            let yaw = k as f64 * quarter;
+            let s = score(yaw);
+            if s > best.1 + 1e-9 {
+                best = (yaw, s);
+            }
+        }
+        best.0
     }
 
     /// The pedestal as a box: its centre in the world and its half extents, under the grounded

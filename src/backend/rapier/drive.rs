@@ -3,7 +3,7 @@
 //! placement of a held part (the last millimetre is measured, as a force/vision-guided
 //! insertion would, not trusted to the motors' stiffness).
 
-use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use nalgebra::{Isometry3, Translation3};
 
 use super::RapierBackend;
 use crate::backend::motion::{self, Limits, Trajectory};
@@ -21,6 +21,8 @@ const STRAIGHT_STEP: (f64, f64) = (0.005, 0.05);
 /// Samples of a straight move whose joint directions turn by less than this (rad) are passed
 /// without stopping.
 const BEND: f64 = 0.35;
+/// A part this far (m, rad) from where it was brought is stuck, not to be corrected.
+const JAMMED: (f64, f64) = (5e-3, 5f64.to_radians());
 /// Fine placement stops within this position (m) and angle (rad) error.
 const FINE: (f64, f64) = (1.5e-4, 0.1f64.to_radians());
 
@@ -229,7 +231,13 @@ impl RapierBackend<'_> {
         ignore: &[&str],
         opening: Option<f64>,
     ) -> Result<Joints, Failure> {
-        let preferred = self.ik(arm, flange, &self.arms[arm].q)?;
+        let preferred = self.ik(arm, flange, &self.arms[arm].q);
+        if let Err(e) = &preferred {
+            // Not even outside the half ranges: unreachable.
+            if self.ik_tracking(arm, flange, &self.arms[arm].q).is_err() {
+                return Err(e.clone());
+            }
+        }
         let scene = self.collision_scene(arm, opening);
         let mut others: Vec<Joints> = self.arms.iter().map(|a| a.q).collect();
         if let Some((i, q)) = self.hypothesis.posture.get() {
@@ -238,9 +246,11 @@ impl RapierBackend<'_> {
             }
         }
         let free = |q: &Joints| scene.world.check(arm, q, &others, &scene.held, ignore);
-        let first_hit = match free(&preferred) {
-            Ok(()) => return Ok(preferred),
-            Err(hit) => hit,
+        // Out of the half ranges only: any free branch will do, as where the preferred collides.
+        let first_hit = match preferred.map(|q| (free(&q), q)) {
+            Ok((Ok(()), q)) => return Ok(q),
+            Ok((Err(hit), _)) => hit.to_string(),
+            Err(_) => "none within the half ranges".to_string(),
         };
         let a = &self.arms[arm];
         let local = a.base.inverse() * flange;
@@ -274,7 +284,7 @@ impl RapierBackend<'_> {
     }
 
     /// The collision-checked joint path from `start` to `goal`, `arm`'s gripper at `opening`.
-    fn plan_path(
+    pub(super) fn plan_path(
         &mut self,
         arm: usize,
         start: &Joints,
@@ -378,6 +388,15 @@ impl RapierBackend<'_> {
             if error.0 <= FINE.0 && error.1 <= FINE.1 {
                 break;
             }
+            if error.0 > JAMMED.0 || error.1 > JAMMED.1 {
+                // Corrections that large would drive the hand into whatever holds the part.
+                let name = &self.asm.parts[part].name;
+                return Err(Failure::Collision(format!(
+                    "{name} is stuck {:.1} mm / {:.1}° from where it was to be: something is in the way",
+                    error.0 * 1e3,
+                    error.1.to_degrees()
+                )));
+            }
             let measured = self.flange_measured(arm);
             let in_hand = measured.inverse() * seen;
             let needed = target * in_hand.inverse();
@@ -387,19 +406,5 @@ impl RapierBackend<'_> {
             self.settle(0.2)?;
         }
         Ok(error)
-    }
-
-    /// The pose of `flange` turned about the world axis through `point` along `axis` by
-    /// `angle` and moved by `advance` (a screw motion).
-    pub(super) fn screwed(
-        pose: &Isometry3<f64>,
-        point: &nalgebra::Point3<f64>,
-        axis: &nalgebra::Unit<nalgebra::Vector3<f64>>,
-        angle: f64,
-        advance: f64,
-    ) -> Isometry3<f64> {
-        let turn = UnitQuaternion::from_axis_angle(axis, angle);
-        let about = Translation3::from(point.coords) * turn * Translation3::from(-point.coords);
-        Translation3::from(axis.into_inner() * advance) * about * pose
     }
 }

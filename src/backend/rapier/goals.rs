@@ -5,7 +5,7 @@
 use nalgebra::{Isometry3, Translation3, Unit, Vector3};
 use rapier3d::prelude::SharedShape;
 
-use super::skills::{box_shape, MARGIN};
+use super::skills::{planner_shape, MARGIN};
 use super::RapierBackend;
 use crate::backend::motion::to_parry;
 use crate::kinematics::poses::{self, PartFrames};
@@ -135,33 +135,76 @@ impl RapierBackend<'_> {
             return 0.08;
         };
         let mut distance = self.approach_distance_at(k, onto, &parent_pose);
-        let (Some((local, shape)), axis) = (
-            box_shape(&self.asm.parts[k]),
-            self.insertion_axis(k, onto).into_inner(),
-        ) else {
+        let axis = self.insertion_axis(k, onto).into_inner();
+        // The part and what is linked to it (a motor's shaft), each where it will be.
+        let Some(seen) = w.pose(k) else {
             return distance;
         };
-        let carried: Vec<usize> = (0..self.asm.parts.len())
-            .filter(|&j| j == k || j == onto || self.carrier(j).is_some())
-            .collect();
-        let neighbours: Vec<(Isometry3<f64>, SharedShape)> = (0..self.asm.parts.len())
-            .filter(|j| !carried.contains(j))
+        let moving: Vec<(bool, Isometry3<f64>, SharedShape)> = self
+            .group(k)
+            .into_iter()
             .filter_map(|j| {
-                let (l, s) = box_shape(&self.asm.parts[j])?;
-                Some((w.pose(j)? * l, s))
+                let (l, s) = planner_shape(&self.asm.parts[j])?;
+                Some((j == k, target * seen.inverse() * w.pose(j)? * l, s))
+            })
+            .collect();
+        // The parent too, for what comes with the part (the part itself clears its parent's
+        // box above): a shaft through the plate its motor goes onto.
+        let neighbours: Vec<(bool, Isometry3<f64>, SharedShape)> = (0..self.asm.parts.len())
+            .filter(|&j| j != k && (j == onto || self.carrier(j).is_none()))
+            .filter_map(|j| {
+                let (l, s) = planner_shape(&self.asm.parts[j])?;
+                Some((j == onto, w.pose(j)? * l, s))
             })
             .collect();
         let near = |d: f64| {
-            let at = to_parry(&(Translation3::from(-axis * d) * target * local));
-            neighbours.iter().any(|(pose, s)| {
-                rapier3d::parry::query::distance(&at, &*shape, &to_parry(pose), &**s)
-                    .is_ok_and(|gap| f64::from(gap.distance) < 0.01)
+            moving.iter().any(|(itself, placed, shape)| {
+                let at = to_parry(&(Translation3::from(-axis * d) * placed));
+                neighbours
+                    .iter()
+                    .filter(|n| !(*itself && n.0))
+                    .any(|(_, pose, s)| {
+                        rapier3d::parry::query::distance(&at, &**shape, &to_parry(pose), &**s)
+                            .is_ok_and(|gap| f64::from(gap.distance) < 0.01)
+                    })
             })
         };
         while distance < 0.25 && near(distance) {
             distance += 0.01;
         }
         distance.min(0.25)
+    }
+
+    /// Part `k` and every part linked to it, directly or through others, or delivered in it
+    /// (a shaft in its motor): what moves when `k` moves.
+    pub(super) fn group(&self, k: usize) -> Vec<usize> {
+        let leads_to_k = |mut j: usize| {
+            for _ in 0..self.asm.parts.len() {
+                if j == k {
+                    return true;
+                }
+                // Linked in the cell, or (before it is built) delivered in its parent.
+                let delivered = || {
+                    let r = self.asm.relations.iter();
+                    r.filter(|r| r.presatisfied && r.child == j)
+                        .map(|r| r.parent)
+                        .next()
+                };
+                match self
+                    .links
+                    .get(&j)
+                    .map(|&(parent, _)| parent)
+                    .or_else(delivered)
+                {
+                    Some(parent) => j = parent,
+                    None => return false,
+                }
+            }
+            false
+        };
+        (0..self.asm.parts.len())
+            .filter(|&j| leads_to_k(j))
+            .collect()
     }
 
     /// [`Self::approach_distance`] with the parent at `parent_pose`.
@@ -184,4 +227,22 @@ impl RapierBackend<'_> {
         poses::insert_approach(parent_pose, &parent, &relation, &child, MARGIN)
             .map_or(0.08, |a| a.distance.min(0.25))
     }
+}
+
+/// Every insertion's direction in the assembly frame (the way the part moves into place) with
+/// the arm that picks the part, for [`Workcell::presenting_yaw`](crate::backend::workcell::Workcell::presenting_yaw);
+/// delivered parts and parts no arm picks are left out.
+pub(super) fn directions(
+    asm: &crate::model::Assembly,
+    analysis: &crate::analyze::Analysis,
+    pickers: &[Option<usize>],
+) -> Vec<(Vector3<f64>, usize)> {
+    (asm.relations.iter().zip(&analysis.relations))
+        .filter(|(r, _)| !r.presatisfied)
+        .filter_map(|(r, g)| {
+            let arm = pickers.get(r.child).copied().flatten()?;
+            let parent = &asm.parts[r.parent];
+            Some((parent.pose.rotation * g.insertion_axis.into_inner(), arm))
+        })
+        .collect()
 }

@@ -78,26 +78,30 @@ fn side_grasps(
     out
 }
 
-/// How deep the pads reach over the end of a cylinder at least: a screw head standing 4 mm
-/// out of its plate is held by its last 3 mm.
-const END_SHALLOW: f64 = 0.003;
+/// How deep the pads reach over the end of a cylinder when they cannot reach further: a
+/// screw head standing 4 mm out of its plate is held by its last 3 mm, one standing 3 mm
+/// out by its last 2 mm (the pads' tips 1 mm off the plate once it is tight).
+const END_SHALLOW: [f64; 2] = [0.003, 0.002];
 
-/// Whether a cylinder stands steadily on an end face (no taller than twice its diameter) and
-/// is more than a disc (a disc is taken across its diameter from the side): such a part can
-/// wait standing in its tray and be taken along its axis.
+/// Whether a cylinder is a small part that stands steadily on an end face (no taller than two
+/// and a half diameters: it tips over only past 22°; no taller than 30 mm: the outer clutch's
+/// 50 mm hub stood up in its tray was in the way of the arm's shoulder) and is more than a
+/// disc (a disc is taken across its diameter from the side): such a part (a screw, a bolt)
+/// can wait standing in its tray and be taken along its axis.
 fn stands_on_end(radius: f64, height: f64) -> bool {
-    radius < height && height <= 4.0 * radius
+    radius < height && height <= 5.0 * radius && height <= 0.03
 }
 
 /// Grasps synthesised along the axis of a cylinder (axis along Z of `centre`, in the part
-/// frame): the gripper coming at either end face, the pads closing across the diameter, the
-/// tool centre point `depth` below the face and also only [`END_SHALLOW`] below it (what a
-/// screw going into a plate leaves out to hold; the pads must not reach the table under a
-/// standing part either).
+/// frame): the gripper coming at either end face, the pads closing across the diameter (in
+/// six directions 15° apart), the
+/// tool centre point `depth` below the face (the far end's 3 mm left clear: the pads must not
+/// reach the table under a standing part) and also only [`END_SHALLOW`] below it (what a
+/// screw going into a plate leaves out to hold), deepest first.
 fn end_grasps(centre: &Isometry3<f64>, height: f64, depth: f64) -> Vec<Isometry3<f64>> {
-    let deep = depth.min(height - END_SHALLOW);
-    let mut depths = vec![END_SHALLOW];
-    if deep > END_SHALLOW + 1e-4 {
+    let deep = depth.min(height - END_SHALLOW[0]);
+    let mut depths = END_SHALLOW.to_vec();
+    if deep > END_SHALLOW[0] + 1e-4 {
         depths.insert(0, deep);
     }
     let mut out = Vec::new();
@@ -111,7 +115,14 @@ fn end_grasps(centre: &Isometry3<f64>, height: f64, depth: f64) -> Vec<Isometry3
         };
         for &d in &depths {
             let at = Vector3::z() * sign * (height / 2.0 - d);
-            out.push(centre * Isometry3::from_parts(Translation3::from(at), rotation));
+            // Turned about the axis in steps of 15° (the cylinder's symmetries add the
+            // quarter turns): pads clear of neighbours 15 mm off the axis (a motor's shaft and
+            // screw heads around it).
+            for k in 0..6 {
+                let about =
+                    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), k as f64 * PI / 12.0);
+                out.push(centre * Isometry3::from_parts(Translation3::from(at), rotation * about));
+            }
         }
     }
     out
@@ -214,13 +225,16 @@ impl RapierBackend<'_> {
     /// leaves the other arm room is [`Self::leaves_room`], a preference among these.)
     pub(super) fn fits_alone(&self, arm: usize, k: usize, f: &PartFrames) -> bool {
         let tcp = self.options.gripper.tcp;
-        let name = self.asm.parts[k].name.as_str();
+        // The part and what moves with it (a shaft in its motor goes through the plate too).
+        let names: Vec<&str> = (self.group(k).into_iter())
+            .map(|j| self.asm.parts[j].name.as_str())
+            .collect();
         let at = |pose: &Isometry3<f64>| {
             let e = poses::grasp_target(pose, f);
             self.ik_free_opening(
                 arm,
                 &poses::flange_target(&e, tcp),
-                &[name],
+                &names,
                 Some(closed_width(f)),
             )
             .is_ok()
@@ -272,30 +286,23 @@ impl RapierBackend<'_> {
         let mut best: Option<(f64, Isometry3<f64>, bool)> = None;
         for g in self.grasp_candidates(k) {
             let f = frames.with_grasp(g);
-            if std::env::var("DBG_KT").is_ok_and(|v| v == p.name) {
-                let tcp = self.options.gripper.tcp;
-                for (what, pose) in [
-                    ("final", Some(final_pose)),
-                    ("distant", self.insertion_distant(k)),
-                ] {
-                    let Some(pose) = pose else { continue };
-                    let e = poses::grasp_target(&pose, &f);
-                    let fl = poses::flange_target(&e, tcp);
-                    let a = e.rotation * Vector3::x();
+            if !self.fits_alone(arm, k, &f) {
+                if super::tracing() {
+                    let e = poses::grasp_target(&final_pose, &f);
+                    let tcp = self.options.gripper.tcp;
+                    let flange = poses::flange_target(&e, tcp);
+                    let (a, x) = (e.rotation * Vector3::x(), flange.rotation * Vector3::x());
+                    let why = self.ik_free_opening(
+                        arm,
+                        &flange,
+                        &[p.name.as_str()],
+                        Some(closed_width(&f)),
+                    );
                     eprintln!(
-                        "KT {} {what}: g {:?} approach ({:.2} {:.2} {:.2}) flange {:.3?}: {:?}",
-                        p.name,
-                        g.translation.vector.as_slice(),
-                        a.x,
-                        a.y,
-                        a.z,
-                        fl.translation.vector.as_slice(),
-                        self.ik_free_opening(arm, &fl, &[p.name.as_str()], Some(closed_width(&f)))
-                            .err()
+                        "kitting candidate for {}: approach ({:.2} {:.2} {:.2}), pads along ({:.2} {:.2} {:.2}), grasp point {:.4?}: {:?}",
+                        p.name, a.x, a.y, a.z, x.x, x.y, x.z, g.translation.vector.as_slice(), why.err()
                     );
                 }
-            }
-            if !self.fits_alone(arm, k, &f) {
                 continue;
             }
             let room = self.leaves_room(arm, k, &f);
@@ -513,11 +520,14 @@ mod tests {
         // A screw 14 mm long, radius 3.5 mm, its axis along Z through the origin.
         let centre = Isometry3::identity();
         assert!(stands_on_end(0.0035, 0.014));
+        assert!(stands_on_end(0.00275, 0.013), "an M3 × 10 screw stands");
         assert!(!stands_on_end(0.03, 0.001), "a disc is not stood on end");
         assert!(!stands_on_end(0.0015, 0.08), "a straw falls over");
+        assert!(!stands_on_end(0.012, 0.05), "a hub is no screw");
         let grasps = end_grasps(&centre, 0.014, 0.015);
-        // Both ends × (deep: 11 mm, the far end's 3 mm left clear; shallow: 3 mm).
-        assert_eq!(grasps.len(), 4);
+        // Both ends × (deep: 11 mm, the far end's 3 mm left clear; shallow: 3 and 2 mm) × six
+        // closing directions.
+        assert_eq!(grasps.len(), 36);
         for g in &grasps {
             let z = g.rotation * Vector3::z();
             assert!((z.z.abs() - 1.0).abs() < 1e-12, "along the axis: {z}");
@@ -525,10 +535,8 @@ mod tests {
             let p = g.translation.vector;
             assert!(p.x.abs() < 1e-12 && p.y.abs() < 1e-12, "{p}");
             let d = 0.007 - p.z * z.z;
-            assert!(
-                (d - 0.011).abs() < 1e-12 || (d - 0.003).abs() < 1e-12,
-                "{d}"
-            );
+            let depths = [0.011, 0.003, 0.002];
+            assert!(depths.iter().any(|x| (d - x).abs() < 1e-12), "{d}");
         }
     }
 }

@@ -17,6 +17,7 @@ mod grasps;
 mod partners;
 mod release;
 pub mod report;
+mod screw;
 mod skills;
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
@@ -150,10 +151,11 @@ impl<'a> RapierBackend<'a> {
         pickers: Vec<Option<usize>>,
         options: RapierOptions,
     ) -> Self {
-        let cell = options
-            .workcell
-            .clone()
-            .unwrap_or_else(|| Workcell::for_assembly(asm));
+        let cell = options.workcell.clone().unwrap_or_else(|| {
+            let yaw = Workcell::for_assembly(asm)
+                .presenting_yaw(&goals::directions(asm, analysis, &pickers));
+            Workcell::for_assembly_turned(asm, yaw)
+        });
         RapierBackend {
             asm,
             analysis,

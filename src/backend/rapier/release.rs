@@ -105,7 +105,21 @@ impl RapierBackend<'_> {
 
     /// Backs the gripper off along its approach axis (flange −Z) by a few centimetres.
     pub(super) fn back_off(&mut self, arm: usize) -> Result<(), Failure> {
-        let back = self.flange_commanded(arm) * Translation3::new(0.0, 0.0, -0.06);
+        // 6 cm, or less where the arm would fold into itself or meet something there (a
+        // horizontal screw pulled back towards the arm): the move home is planned from there.
+        let from = self.flange_commanded(arm);
+        let q = self.arms[arm].q;
+        let scene = self.collision_scene(arm, None);
+        let others: Vec<_> = self.arms.iter().map(|a| a.q).collect();
+        let clear = |d: f64| {
+            let back = from * Translation3::new(0.0, 0.0, -d);
+            let end = self.ik_tracking(arm, &back, &q).ok()?;
+            let free = scene.world.check(arm, &end, &others, &scene.held, &[]);
+            free.is_ok().then_some(back)
+        };
+        let Some(back) = [0.06, 0.04, 0.02].into_iter().find_map(clear) else {
+            return Ok(());
+        };
         match self.move_straight(arm, &back, SLOW) {
             Err(Failure::Unreachable(_)) => Ok(()),
             other => other,

@@ -31,8 +31,6 @@ pub(super) const RELEASE_CLEARANCE: f64 = 0.03;
 pub(super) const GRASP_CLEARANCE: f64 = 0.012;
 /// Height of the standby pose above the build point, metres.
 const STANDBY_HEIGHT: f64 = 0.25;
-/// Screw turns are cut into this many steps per turn.
-const TURN_STEPS: usize = 24;
 
 /// What a collision query needs for one arm's move.
 pub(super) struct CollisionScene {
@@ -40,8 +38,24 @@ pub(super) struct CollisionScene {
     pub held: Vec<Held>,
 }
 
-/// A part's bounding box as a cuboid posed in the part frame.
-pub(super) fn box_shape(part: &crate::model::Part) -> Option<(Isometry3<f64>, SharedShape)> {
+/// A part's shape for the planner, posed in the part frame: a cylinder primitive as itself
+/// (its box's corners would keep a gripper's pads off a neighbouring screw head they clear),
+/// anything else as its bounding box.
+pub(super) fn planner_shape(part: &crate::model::Part) -> Option<(Isometry3<f64>, SharedShape)> {
+    if let Some(crate::model::Shape::Cylinder {
+        radius,
+        height,
+        pose,
+    }) = &part.shape
+    {
+        // parry's cylinders run along Y.
+        let up = nalgebra::UnitQuaternion::from_axis_angle(
+            &Vector3::x_axis(),
+            std::f64::consts::FRAC_PI_2,
+        );
+        let shape = SharedShape::cylinder((height / 2.0) as f32, *radius as f32);
+        return Some((pose * up, shape));
+    }
     let b = part.bounding_box?;
     let half = (b.max - b.min) / 2.0;
     let centre = nalgebra::center(&b.min, &b.max);
@@ -127,7 +141,7 @@ impl RapierBackend<'_> {
                 if !p.grounded && !self.in_place.contains(&k) {
                     continue;
                 }
-                if let Some((local, shape)) = box_shape(p) {
+                if let Some((local, shape)) = planner_shape(p) {
                     obstacles.push(Obstacle {
                         label: p.name.clone(),
                         pose: self.goal_pose(k) * local,
@@ -147,7 +161,7 @@ impl RapierBackend<'_> {
         let carriers: Vec<Option<usize>> =
             (0..self.asm.parts.len()).map(|k| self.carrier(k)).collect();
         for (k, p) in self.asm.parts.iter().enumerate() {
-            let (Some((local, shape)), Some(pose)) = (box_shape(p), w.pose(k)) else {
+            let (Some((local, shape)), Some(pose)) = (planner_shape(p), w.pose(k)) else {
                 continue;
             };
             match carriers[k].filter(|&a| Some(a) != self.hypothesis.let_go.get()) {
@@ -440,7 +454,12 @@ impl RapierBackend<'_> {
         if kind != SkillKind::Shift {
             let distance = self.approach_distance(k, onto);
             let distant = flange_for(&(Translation3::from(-axis.into_inner() * distance) * target));
-            match self.move_to(arm, &distant) {
+            let point = Point3::from(target.translation.vector);
+            let ready = match kind {
+                SkillKind::Screw => self.move_to_turn(arm, &distant, &point, &axis),
+                _ => self.move_to(arm, &distant),
+            };
+            match ready {
                 Err(f @ (Failure::Collision(_) | Failure::PathNotFound(_))) => {
                     let clear = |b: &Self| b.ik_free(arm, &distant, &[]).is_ok();
                     return Err(match self.holder_in_the_way(arm, clear) {
@@ -476,6 +495,10 @@ impl RapierBackend<'_> {
             self.settle(0.3)?;
             self.world()?.let_go(arm);
             self.back_off(arm)?;
+            // Home, as after a Release: an arm left beside the assembly is hemmed in by what
+            // the other arm puts there next.
+            let home = self.arms[arm].home;
+            self.move_joints(arm, &home)?;
         }
         Ok(())
     }
@@ -531,45 +554,5 @@ impl RapierBackend<'_> {
             }
         }
         Ok(())
-    }
-
-    /// Unscrew: release the screw's joint and turn it back one turn, rising one pitch; it stays
-    /// in the hand and is seated loosely on its parent.
-    fn unscrew(&mut self, arm: usize, k: usize, onto: usize) -> Result<(), Failure> {
-        if let Some((_, joint)) = self.links.remove(&k) {
-            self.world()?.detach(joint);
-        }
-        let axis = self.insertion_axis(k, onto);
-        let point = Point3::from(
-            self.world()?
-                .pose(k)
-                .unwrap_or_else(Isometry3::identity)
-                .translation
-                .vector,
-        );
-        self.turn(arm, &point, &axis, -1.0)?;
-        self.loosened.insert(k);
-        Ok(())
-    }
-
-    /// One turn of the held part about the world axis through `point` along `axis`, advancing
-    /// one pitch along it (`direction` 1: screwing in; −1: back out).
-    fn turn(
-        &mut self,
-        arm: usize,
-        point: &Point3<f64>,
-        axis: &Unit<Vector3<f64>>,
-        direction: f64,
-    ) -> Result<(), Failure> {
-        let begin = self.flange_commanded(arm);
-        let pitch = self.options.pitch;
-        let mut path = vec![self.arms[arm].q];
-        for step in 1..=TURN_STEPS {
-            let s = direction * step as f64 / TURN_STEPS as f64;
-            let pose = Self::screwed(&begin, point, axis, s * std::f64::consts::TAU, s * pitch);
-            let last = *path.last().expect("starts with the command");
-            path.push(self.ik_tracking(arm, &pose, &last)?);
-        }
-        self.follow_smooth(arm, &path, SLOW)
     }
 }
