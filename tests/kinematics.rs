@@ -304,6 +304,7 @@ mod chain {
             center_of_mass: Point3::origin(),
             grasp_about_com,
             bbox_about_com: Some(aabb(half)),
+            cylinder: None,
         }
     }
 
@@ -328,6 +329,7 @@ mod chain {
             center_of_mass: Point3::new(0.0, 0.0, 0.01),
             grasp_about_com: Isometry3::translation(0.0, 0.0, 0.005),
             bbox_about_com: Some(aabb([0.02, 0.01, 0.01])),
+            cylinder: None,
         };
         let part_pose = pose([0.4, 0.1, 0.0], rz90());
         let e = grasp_target(&part_pose, &part);

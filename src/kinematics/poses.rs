@@ -101,6 +101,9 @@ pub struct PartFrames {
     pub grasp_about_com: Isometry3<f64>,
     /// Bounding box about the centre of mass in part axes (`PartGeometry::bbox_about_com`).
     pub bbox_about_com: Option<Aabb>,
+    /// A cylinder primitive's axis (part axes), radius and half length: its width across any
+    /// direction is known exactly (its box's diagonal would open a gripper too wide).
+    pub cylinder: Option<(Vector3<f64>, f64, f64)>,
 }
 
 impl PartFrames {
@@ -110,6 +113,14 @@ impl PartFrames {
             center_of_mass: part.center_of_mass,
             grasp_about_com: geometry.grasp_about_com,
             bbox_about_com: geometry.bbox_about_com,
+            cylinder: match &part.shape {
+                Some(crate::model::Shape::Cylinder {
+                    radius,
+                    height,
+                    pose,
+                }) => Some((pose.rotation * Vector3::z(), *radius, height / 2.0)),
+                _ => None,
+            },
         }
     }
 

@@ -288,8 +288,11 @@ impl CollisionWorld {
             return false;
         }
         if margin > 0.0 {
-            query::distance(&a.pose, &*a.shape, &b.pose, &*b.shape)
-                .map_or(true, |d| d.distance.is_nan() || d.distance < margin)
+            // `contact` with the margin as its prediction, not `distance`: parry 0.31's
+            // distance between a cuboid and a cylinder is 0 where they are a millimetre apart.
+            query::contact(&a.pose, &*a.shape, &b.pose, &*b.shape, margin).map_or(true, |c| {
+                c.is_some_and(|c| c.dist.is_nan() || c.dist < margin)
+            })
         } else {
             query::intersection_test(&a.pose, &*a.shape, &b.pose, &*b.shape)
                 .map_or(true, |i| i.intersecting)

@@ -372,12 +372,18 @@ impl RapierBackend<'_> {
         part: usize,
         target: &Isometry3<f64>,
     ) -> Result<(f64, f64), Failure> {
-        let mut error = (f64::INFINITY, f64::INFINITY);
-        for _ in 0..5 {
+        // The best measured so far and the command it was measured at: a correction can
+        // make it worse (a thin part turning against its parent in the hand), and the last
+        // one is measured too.
+        let mut best: Option<((f64, f64), Isometry3<f64>)> = None;
+        let worse = |e: (f64, f64), b: (f64, f64)| {
+            e.0 / FINE.0 + e.1 / FINE.1 > b.0 / FINE.0 + b.1 / FINE.1
+        };
+        for round in 0..=5 {
             let Some(seen) = self.world.as_ref().and_then(|w| w.pose(part)) else {
                 break;
             };
-            error = pose_error(&seen, target);
+            let error = pose_error(&seen, target);
             if super::tracing() {
                 eprintln!(
                     "fine placement: {:.2} mm, {:.2}°",
@@ -385,7 +391,10 @@ impl RapierBackend<'_> {
                     error.1.to_degrees()
                 );
             }
-            if error.0 <= FINE.0 && error.1 <= FINE.1 {
+            if best.is_none_or(|(b, _)| worse(b, error)) {
+                best = Some((error, self.flange_commanded(arm)));
+            }
+            if round == 5 || (error.0 <= FINE.0 && error.1 <= FINE.1) {
                 break;
             }
             if error.0 > JAMMED.0 || error.1 > JAMMED.1 {
@@ -403,6 +412,14 @@ impl RapierBackend<'_> {
             let correction = needed * measured.inverse();
             let command = correction * self.flange_commanded(arm);
             self.move_straight(arm, &command, 0.2)?;
+            self.settle(0.2)?;
+        }
+        let Some((error, at)) = best else {
+            return Ok((f64::INFINITY, f64::INFINITY));
+        };
+        let now = self.world.as_ref().and_then(|w| w.pose(part));
+        if now.is_some_and(|seen| worse(pose_error(&seen, target), error)) {
+            self.move_straight(arm, &at, 0.2)?;
             self.settle(0.2)?;
         }
         Ok(error)

@@ -164,8 +164,10 @@ impl RapierBackend<'_> {
                     .iter()
                     .filter(|n| !(*itself && n.0))
                     .any(|(_, pose, s)| {
-                        rapier3d::parry::query::distance(&at, &**shape, &to_parry(pose), &**s)
-                            .is_ok_and(|gap| f64::from(gap.distance) < 0.01)
+                        // `contact`, not `distance`: wrong between a cuboid and a cylinder.
+                        let (p, q) = (to_parry(pose), 0.01f32);
+                        rapier3d::parry::query::contact(&at, &**shape, &p, &**s, q)
+                            .is_ok_and(|c| c.is_some_and(|c| c.dist < q))
                     })
             })
         };

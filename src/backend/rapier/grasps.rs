@@ -129,10 +129,14 @@ fn end_grasps(centre: &Isometry3<f64>, height: f64, depth: f64) -> Vec<Isometry3
 }
 
 /// The gripper's opening when closed on a part held with `f`: the part's width along the
-/// grasp's X axis (its bounding box).
+/// grasp's X axis (a cylinder's own, anything else its bounding box's).
 pub(super) fn closed_width(f: &PartFrames) -> f64 {
+    let x = f.grasp_about_com.rotation * Vector3::x();
+    if let Some((axis, radius, half)) = f.cylinder {
+        let c = x.dot(&axis).abs().min(1.0);
+        return 2.0 * (radius * (1.0 - c * c).sqrt() + half * c);
+    }
     f.bbox_about_com.map_or(0.0, |b| {
-        let x = f.grasp_about_com.rotation * Vector3::x();
         let half = (b.max - b.min) / 2.0;
         2.0 * (x.x.abs() * half.x + x.y.abs() * half.y + x.z.abs() * half.z)
     })

@@ -536,21 +536,30 @@ impl RapierBackend<'_> {
 
     /// A screw tightened into `onto` clamps what it passes through on the way (a plate between
     /// its head and the part below; their contacts are filtered, so nothing else would hold
-    /// it): each such part that is in its place is fixed to `onto` where it is.
+    /// them together): each such part in its place is fixed where it is to `onto`, or, where
+    /// it is held already (the plate screwed to the base before), `onto` to it (the motor
+    /// screwed through that plate).
     fn clamp(&mut self, screw: usize, onto: usize) -> Result<(), Failure> {
-        let clamped: Vec<usize> = (0..self.asm.parts.len())
-            .filter(|&j| j != screw && j != onto && !self.asm.parts[j].grounded)
-            .filter(|j| !self.links.contains_key(j))
+        let through: Vec<usize> = (0..self.asm.parts.len())
+            .filter(|&j| j != screw && j != onto)
             .filter(|&j| self.world.as_ref().is_some_and(|w| w.is_filtered(screw, j)))
-            .filter(|&j| self.at_final(j))
+            .filter(|&j| self.asm.parts[j].grounded || self.at_final(j))
             .collect();
-        for j in clamped {
-            let world = self.world()?;
-            let (Some(base), Some(part)) = (world.pose(onto), world.pose(j)) else {
+        for j in through {
+            let free = |b: &Self, k: usize| !b.asm.parts[k].grounded && !b.links.contains_key(&k);
+            let (parent, child) = if free(self, j) {
+                (onto, j)
+            } else if free(self, onto) && self.at_final(onto) {
+                (j, onto)
+            } else {
                 continue;
             };
-            if let Some(joint) = world.attach_at(onto, j, &(base.inverse() * part)) {
-                self.links.insert(j, (onto, joint));
+            let world = self.world()?;
+            let (Some(p), Some(c)) = (world.pose(parent), world.pose(child)) else {
+                continue;
+            };
+            if let Some(joint) = world.attach_at(parent, child, &(p.inverse() * c)) {
+                self.links.insert(child, (parent, joint));
             }
         }
         Ok(())
