@@ -106,6 +106,27 @@ fn an_insertion_lands_within_a_millimetre_and_a_degree() {
     assert!(angle < 1f64.to_radians(), "{angle} rad");
 }
 
+/// The BDU's first plate screwed to its base (skills 1–7, ≈ 115 simulated seconds): two
+/// screws taken standing from their tray by their heads' last millimetres, driven through the
+/// plate (a primitive without holes: their contacts with it are filtered) into the base, and
+/// the plate, clamped by them, stays where it is when the arm holding it lets go.
+#[test]
+fn the_bdu_plate_is_screwed_to_its_base_and_stays_when_let_go() {
+    let (report, outcomes, _) = run("thesis/bdu.json", 7, RapierOptions::default());
+    assert!(report.stop.is_none(), "{:?} {outcomes:?}", report.stop);
+    let kinds: Vec<&str> = report.records.iter().map(|r| r.kind.name()).collect();
+    assert_eq!(
+        kinds,
+        ["Grasp", "Insert", "Grasp", "Screw", "Grasp", "Screw", "Release"]
+    );
+    for r in &report.records[1..] {
+        if let Some((position, angle)) = r.pose_error {
+            assert!(position < 1e-3, "{}: {position} m", r.kind.name());
+            assert!(angle < 1f64.to_radians(), "{}: {angle} rad", r.kind.name());
+        }
+    }
+}
+
 /// The block world's first tower in physics and its top block taken off again (skills 1–23):
 /// every insertion within tolerance, the removed block back on the table, off the assembly
 /// (≈ 185 simulated seconds, a quarter of a minute in a debug build).

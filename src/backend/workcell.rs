@@ -365,3 +365,29 @@ impl Workcell {
             .collect()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_assembly_is_turned_so_a_front_screw_points_away_from_its_arm() {
+        let cell = Workcell::default();
+        // Screws going in along +Y (into a plate's front face), driven by the right arm.
+        let screws = vec![(Vector3::y(), 1); 4];
+        let yaw = cell.presenting_yaw(&screws);
+        // A quarter turn points them along −X: away from the right arm at x = +0.55 m.
+        assert!((yaw - std::f64::consts::FRAC_PI_2).abs() < 1e-12, "{yaw}");
+        let turned = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw) * Vector3::y();
+        assert!((turned + Vector3::x()).norm() < 1e-12);
+        // The same screws driven by the left arm: three quarters.
+        let left = vec![(Vector3::y(), 0); 4];
+        assert!((cell.presenting_yaw(&left) - 3.0 * std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        // Vertical insertions leave the assembly as it is.
+        assert_eq!(
+            cell.presenting_yaw(&[(-Vector3::z(), 0), (-Vector3::z(), 1)]),
+            0.0
+        );
+        assert_eq!(cell.presenting_yaw(&[]), 0.0);
+    }
+}

@@ -231,10 +231,22 @@ impl RapierBackend<'_> {
     }
 }
 
+/// The default cell for `asm` with the assembly turned to present its insertions to the arms
+/// that make them.
+pub(super) fn presented_cell(
+    asm: &crate::model::Assembly,
+    analysis: &crate::analyze::Analysis,
+    pickers: &[Option<usize>],
+) -> crate::backend::workcell::Workcell {
+    use crate::backend::workcell::Workcell;
+    let yaw = Workcell::for_assembly(asm).presenting_yaw(&directions(asm, analysis, pickers));
+    Workcell::for_assembly_turned(asm, yaw)
+}
+
 /// Every insertion's direction in the assembly frame (the way the part moves into place) with
 /// the arm that picks the part, for [`Workcell::presenting_yaw`](crate::backend::workcell::Workcell::presenting_yaw);
 /// delivered parts and parts no arm picks are left out.
-pub(super) fn directions(
+fn directions(
     asm: &crate::model::Assembly,
     analysis: &crate::analyze::Analysis,
     pickers: &[Option<usize>],

@@ -543,4 +543,22 @@ mod tests {
             assert!(depths.iter().any(|x| (d - x).abs() < 1e-12), "{d}");
         }
     }
+
+    #[test]
+    fn a_cylinder_closes_the_gripper_to_its_diameter_in_any_direction() {
+        let frames = |x: Vector3<f64>| PartFrames {
+            center_of_mass: nalgebra::Point3::origin(),
+            grasp_about_com: Isometry3::from_parts(
+                Translation3::identity(),
+                UnitQuaternion::rotation_between(&Vector3::x(), &x).unwrap(),
+            ),
+            bbox_about_com: None,
+            cylinder: Some((Vector3::z(), 0.00275, 0.0065)),
+        };
+        // Across the axis at 45°: the diameter, not the 7.8 mm diagonal of its box.
+        let w = closed_width(&frames(Vector3::new(1.0, 1.0, 0.0).normalize()));
+        assert!((w - 0.0055).abs() < 1e-12, "{w}");
+        // Along the axis: its length.
+        assert!((closed_width(&frames(Vector3::z())) - 0.013).abs() < 1e-12);
+    }
 }

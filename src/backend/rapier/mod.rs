@@ -44,7 +44,8 @@ fn tracing() -> bool {
 /// How the backend runs, and which faults it injects.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RapierOptions {
-    /// The cell; `None` builds [`Workcell::for_assembly`].
+    /// The cell; `None` builds [`Workcell::for_assembly_turned`] with the assembly turned to
+    /// present its insertions to the arms ([`Workcell::presenting_yaw`]).
     pub workcell: Option<Workcell>,
     /// The grippers.
     pub gripper: GripperSpec,
@@ -151,11 +152,8 @@ impl<'a> RapierBackend<'a> {
         pickers: Vec<Option<usize>>,
         options: RapierOptions,
     ) -> Self {
-        let cell = options.workcell.clone().unwrap_or_else(|| {
-            let yaw = Workcell::for_assembly(asm)
-                .presenting_yaw(&goals::directions(asm, analysis, &pickers));
-            Workcell::for_assembly_turned(asm, yaw)
-        });
+        let presented = || goals::presented_cell(asm, analysis, &pickers);
+        let cell = options.workcell.clone().unwrap_or_else(presented);
         RapierBackend {
             asm,
             analysis,

@@ -156,3 +156,31 @@ impl RapierBackend<'_> {
         Translation3::from(axis.into_inner() * advance) * about * pose
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_flange_along_the_axis_turns_its_last_joint_alone() {
+        let axis = Vector3::x_axis();
+        let point = Point3::new(0.3, 0.0, 0.2);
+        // The flange 0.2 m behind the screw, its Z along the axis: coaxial, turning +.
+        let flange = Isometry3::from_parts(
+            Translation3::new(0.1, 0.0, 0.2),
+            UnitQuaternion::from_axis_angle(&Vector3::y_axis(), std::f64::consts::FRAC_PI_2),
+        );
+        assert_eq!(coaxial(&flange, &point, &axis, 0.2), Some(1.0));
+        // Facing the other way along the axis: the last joint turns the other way.
+        let back = Isometry3::from_parts(
+            Translation3::new(0.5, 0.0, 0.2),
+            UnitQuaternion::from_axis_angle(&Vector3::y_axis(), -std::f64::consts::FRAC_PI_2),
+        );
+        assert_eq!(coaxial(&back, &point, &axis, 0.2), Some(-1.0));
+        // 3 mm off the line, or tilted 10°: not coaxial.
+        let off = Translation3::new(0.0, 0.003, 0.0) * flange;
+        assert_eq!(coaxial(&off, &point, &axis, 0.2), None);
+        let tilted = flange * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 0.17);
+        assert_eq!(coaxial(&tilted, &point, &axis, 0.2), None);
+    }
+}
