@@ -43,7 +43,7 @@ fn symmetries(shape: Option<&Shape>) -> Vec<Isometry3<f64>> {
 }
 
 /// Grasps synthesised from the side of a cylinder (axis along Z of `centre`, in the part
-/// frame): approaching radially from four sides, the pads closing across the diameter, the tool
+/// frame): approaching radially from six directions 15° apart, the pads closing across the diameter, the tool
 /// centre point `depth` inside the surface (at the axis for a thin one), at the middle and,
 /// where the pads (`half_width` either side) fit, near either end.
 fn side_grasps(
@@ -60,8 +60,10 @@ fn side_grasps(
         vec![0.0]
     };
     let mut out = Vec::new();
-    for k in 0..4 {
-        let a = k as f64 * FRAC_PI_2;
+    // Every 15° of a quarter turn (the cylinder's symmetries add the other quarters): a part
+    // rolled to any angle has one within 7.5° of straight down.
+    for k in 0..6 {
+        let a = k as f64 * PI / 12.0;
         // The gripper comes from +Z of the grasp frame: Z points out of the side.
         let z = Vector3::new(a.cos(), a.sin(), 0.0);
         let x = Vector3::z().cross(&z);
@@ -387,21 +389,27 @@ impl RapierBackend<'_> {
         };
         // Now: the pre-contact pose, and the grasp pose with the pads open around the part (the
         // straight approach between them is the grasp's own sweep; open pads must not land on
-        // the part's neighbours in the tray). The pads end at the grasp point, above the table,
-        // so the table is left out there (a thin part's grasp point is within the planner's
-        // margin of it).
+        // the part's neighbours in the tray). Coming straight down, the pads end at the grasp
+        // point, above the table, so the table is left out there (a thin part's grasp point is
+        // within the planner's margin of it); tilted, their lower edges reach below it (a
+        // screw dropped on its side, taken at a slant, had the pads dig into the table and
+        // kick the arm).
         let now = |f: &PartFrames| {
             poses::grasp_approach(pose, f, super::skills::MARGIN).is_ok_and(|a| {
                 let distant = poses::flange_target(&a.distant, tcp);
                 let exact = poses::flange_target(&a.exact, tcp);
+                let down = (exact.rotation * Vector3::z()).dot(&-Vector3::z());
+                let ignored: &[&str] = if down > 10f64.to_radians().cos() {
+                    &[p.name.as_str(), "table"]
+                } else {
+                    &[p.name.as_str()]
+                };
                 // Both with the pads as the grasp opens them (a gripper left wide open by the
                 // last release would hit the tray neighbours where the opened one does not).
                 let open = Some(open_width(self, f));
                 self.ik_free_opening(arm, &distant, &[p.name.as_str()], open)
                     .is_ok()
-                    && self
-                        .ik_free_opening(arm, &exact, &[p.name.as_str(), "table"], open)
-                        .is_ok()
+                    && self.ik_free_opening(arm, &exact, ignored, open).is_ok()
             })
         };
         // At the final pose: the hand around the part, clear of everything else there (its
@@ -497,8 +505,8 @@ mod tests {
         // A cylinder of radius 5 mm and length 60 mm along Z, its centre 10 mm up.
         let centre = Isometry3::translation(0.0, 0.0, 0.01);
         let grasps = side_grasps(&centre, 0.005, 0.06, 0.01, 0.015);
-        // Four sides × (middle and both ends).
-        assert_eq!(grasps.len(), 12);
+        // Six directions × (middle and both ends).
+        assert_eq!(grasps.len(), 18);
         for g in &grasps {
             let (x, z) = (g.rotation * Vector3::x(), g.rotation * Vector3::z());
             // The gripper comes from +Z of the grasp frame: radially, never along the axis.
@@ -516,7 +524,7 @@ mod tests {
             );
         }
         // A cylinder shorter than the pads' width is taken at its middle only.
-        assert_eq!(side_grasps(&centre, 0.005, 0.015, 0.01, 0.015).len(), 4);
+        assert_eq!(side_grasps(&centre, 0.005, 0.015, 0.01, 0.015).len(), 6);
     }
 
     #[test]
