@@ -13,7 +13,7 @@ use crate::kinematics::{pose_error, Joints, Ur};
 
 /// Largest joint step between two IK solutions of a straight move before it counts as a
 /// branch flip (the straight line passes a singularity), radians.
-const FLIP: f64 = 0.6;
+pub(super) const FLIP: f64 = 0.6;
 /// A straight-move step with a larger joint jump is resampled 2^this times finer.
 const SINGULAR_DEPTH: u32 = 8;
 /// Straight moves are cut into steps of at most this length (m) and angle (rad).
@@ -27,7 +27,7 @@ const JAMMED: (f64, f64) = (5e-3, 5f64.to_radians());
 const FINE: (f64, f64) = (1.5e-4, 0.1f64.to_radians());
 
 /// The largest joint change between two configurations, radians.
-fn joint_step(a: &Joints, b: &Joints) -> f64 {
+pub(super) fn joint_step(a: &Joints, b: &Joints) -> f64 {
     (0..6).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max)
 }
 

@@ -6,6 +6,7 @@ use std::f64::consts::TAU;
 
 use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 
+use super::drive::{joint_step, FLIP};
 use super::skills::SLOW;
 use super::RapierBackend;
 use crate::backend::Failure;
@@ -13,8 +14,6 @@ use crate::kinematics::Ur;
 
 /// Screw turns are cut into this many steps per turn.
 const TURN_STEPS: usize = 24;
-/// Largest joint step between two samples of a turn, radians (a branch jump beyond it).
-const MAX_STEP: f64 = 0.6;
 
 /// Whether `flange` holds its part along the world axis through `point` along `axis`: its Z
 /// axis within 5° of it and the tool centre point `tcp` ahead of the flange within 2 mm of
@@ -87,9 +86,8 @@ impl RapierBackend<'_> {
                     self.ik_tracking(arm, &pose, &last)?
                 }
             };
-            let jump = (0..6).map(|i| (q[i] - last[i]).abs()).fold(0.0, f64::max);
-            let limits = Ur::UR5.limits;
-            if jump > MAX_STEP || !limits.contains(&q) {
+            let jump = joint_step(&q, &last);
+            if jump > FLIP || !Ur::UR5.limits.contains(&q) {
                 return Err(Failure::Unreachable(format!(
                     "{} arm: the turn passes a joint limit or a singularity (a {jump:.2} rad joint step)",
                     self.arms[arm].name
