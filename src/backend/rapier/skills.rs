@@ -444,6 +444,8 @@ impl RapierBackend<'_> {
             .target(k, onto)
             .ok_or_else(|| Failure::Invalid("a part without geometry".into()))?;
         let axis = self.insertion_axis(k, onto);
+        // A screw turns about the axis through its place.
+        let point = Point3::from(target.translation.vector);
         // A part moved now (loosened, delivered partly screwed, seated) leaves its old joint.
         if let Some((_, joint)) = self.links.remove(&k) {
             self.world()?.detach(joint);
@@ -454,7 +456,6 @@ impl RapierBackend<'_> {
         if kind != SkillKind::Shift {
             let distance = self.approach_distance(k, onto);
             let distant = flange_for(&(Translation3::from(-axis.into_inner() * distance) * target));
-            let point = Point3::from(target.translation.vector);
             let ready = match kind {
                 SkillKind::Screw => self.move_to_turn(arm, &distant, &point, &axis),
                 _ => self.move_to(arm, &distant),
@@ -479,7 +480,7 @@ impl RapierBackend<'_> {
             let start = Translation3::from(-axis.into_inner() * pitch) * target;
             self.move_straight(arm, &flange_for(&start), SLOW)?;
             self.place_precisely(arm, k, &start)?;
-            self.turn(arm, &Point3::from(target.translation.vector), &axis, 1.0)?;
+            self.turn(arm, &point, &axis, 1.0)?;
         } else {
             self.move_straight(arm, &flange_for(&target), SLOW)?;
         }
