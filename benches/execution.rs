@@ -27,6 +27,7 @@ fn run(path: &Path, options: RapierOptions) -> ExecutionReport {
         .expect("interprets");
     let mut backend =
         RapierBackend::for_sequence(&loaded.assembly, &loaded.analysis, &seq, options);
+    let seq = backend.sequence().clone();
     let start = Instant::now();
     let report = dispatch(&kb, &graph, &seq, &mut backend).expect("dispatches");
     backend.report(&report, start.elapsed().as_secs_f64())

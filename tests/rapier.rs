@@ -55,11 +55,18 @@ fn backend<'a>(
     RapierBackend::for_sequence(&loaded.assembly, &loaded.analysis, seq, options)
 }
 
+/// The skills `backend` runs (arms chosen by reach), as many as `seq` has.
+fn runs(backend: &RapierBackend<'_>, seq: &SkillSequence) -> SkillSequence {
+    let mut out = backend.sequence().clone();
+    out.skills.truncate(seq.skills.len());
+    out
+}
+
 /// Runs the first `skills` skills of `name` in physics.
 fn run(name: &str, skills: usize, options: RapierOptions) -> (Report, Vec<String>, f64) {
     let (kb, graph, loaded, seq, full) = prepared(name, skills);
     let mut backend = backend(&loaded, &full, options);
-    let report = dispatch(&kb, &graph, &seq, &mut backend).unwrap();
+    let report = dispatch(&kb, &graph, &runs(&backend, &seq), &mut backend).unwrap();
     let outcomes = backend.outcomes.iter().map(|o| o.outcome.clone()).collect();
     (report, outcomes, backend.sim_time())
 }
@@ -76,7 +83,7 @@ fn each_fixture_s_first_grasp_holds_its_part_in_physics() {
     ] {
         let (kb, graph, loaded, seq, full) = prepared(name, 1);
         let mut backend = backend(&loaded, &full, RapierOptions::default());
-        let report = dispatch(&kb, &graph, &seq, &mut backend).unwrap();
+        let report = dispatch(&kb, &graph, &runs(&backend, &seq), &mut backend).unwrap();
         assert!(report.stop.is_none(), "{name}: {:?}", report.stop);
         let first = &backend.outcomes[0];
         assert_eq!(first.kind, "Grasp");
@@ -134,7 +141,7 @@ fn the_bdu_plate_is_screwed_to_its_base_and_stays_when_let_go() {
 fn the_block_world_tower_is_built_and_its_top_block_taken_off() {
     let (kb, graph, loaded, seq, full) = prepared("thesis/blockworld.json", 23);
     let mut backend = backend(&loaded, &full, RapierOptions::default());
-    let report = dispatch(&kb, &graph, &seq, &mut backend).unwrap();
+    let report = dispatch(&kb, &graph, &runs(&backend, &seq), &mut backend).unwrap();
     let outcomes: Vec<&str> = backend
         .outcomes
         .iter()
@@ -169,7 +176,7 @@ fn the_block_world_tower_is_built_and_its_top_block_taken_off() {
 fn the_block_world_assembles_completely_in_physics() {
     let (kb, graph, loaded, seq, full) = prepared("thesis/blockworld.json", usize::MAX);
     let mut backend = backend(&loaded, &full, RapierOptions::default());
-    let report = dispatch(&kb, &graph, &seq, &mut backend).unwrap();
+    let report = dispatch(&kb, &graph, &runs(&backend, &seq), &mut backend).unwrap();
     assert!(report.stop.is_none(), "{:?}", report.stop);
     assert_eq!(report.records.len(), 51);
     let run = backend.report(&report, 1.0);
@@ -190,7 +197,7 @@ fn the_block_world_assembles_completely_in_physics() {
 fn a_held_part_in_the_way_is_let_go_of_first_and_the_peg_board_assembles() {
     let (kb, graph, loaded, seq, full) = prepared("o2ac/peg_board", usize::MAX);
     let mut backend = backend(&loaded, &full, RapierOptions::default());
-    let report = dispatch(&kb, &graph, &seq, &mut backend).unwrap();
+    let report = dispatch(&kb, &graph, &runs(&backend, &seq), &mut backend).unwrap();
     assert!(
         backend.findings.iter().any(|f| f.starts_with(
             "look-ahead: no grasp of peg:1 by the left arm leaves the right arm room to put cap:1"
@@ -248,7 +255,7 @@ fn kitting_noise_moves_parts_and_the_grasp_follows_them() {
 fn the_execution_log_with_pose_errors_reaches_the_store() {
     let (kb, graph, loaded, seq, full) = prepared("thesis/blockworld.json", 2);
     let mut backend = backend(&loaded, &full, RapierOptions::default());
-    dispatch(&kb, &graph, &seq, &mut backend).unwrap();
+    dispatch(&kb, &graph, &runs(&backend, &seq), &mut backend).unwrap();
     let q = "PREFIX fa: <https://flexasm.org/ontology/assembly_base#>
         SELECT ?e ?b WHERE { ?r a fa:ExecutionRecord ; fa:backendName ?b ; fa:positionError ?e }";
     let oxigraph::sparql::QueryResults::Solutions(rows) = kb.query_graph(q, &graph).unwrap() else {
@@ -281,7 +288,7 @@ fn a_cell_too_small_for_the_kitting_scene_is_refused_with_the_parts_named() {
         ..RapierOptions::default()
     };
     let mut backend = backend(&loaded, &full, options);
-    let err = dispatch(&kb, &graph, &seq, &mut backend)
+    let err = dispatch(&kb, &graph, &runs(&backend, &seq), &mut backend)
         .unwrap_err()
         .to_string();
     assert!(

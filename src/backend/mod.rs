@@ -10,6 +10,7 @@
 pub mod motion;
 pub mod physics;
 pub mod rapier;
+pub mod reach;
 pub mod scene;
 mod symbolic;
 pub mod workcell;

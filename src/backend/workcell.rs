@@ -146,18 +146,11 @@ impl Workcell {
     /// (where a UR5's wrist is singular: the insertions of a plate screwed from the front)
     /// folds the arm into itself.
     pub fn presenting_yaw(&self, directions: &[(Vector3<f64>, usize)]) -> f64 {
-        let build = self.assembly_location.translation.vector;
         let score = |yaw: f64| -> f64 {
             let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw);
             directions
                 .iter()
-                .filter_map(|(d, arm)| {
-                    let (_, base) = self.arm_bases.get(*arm)?;
-                    let out = build - base.translation.vector;
-                    let out = Vector3::new(out.x, out.y, 0.0).try_normalize(1e-9)?;
-                    let d = turn * d;
-                    Some(Vector3::new(d.x, d.y, 0.0).dot(&out))
-                })
+                .filter_map(|(d, arm)| self.pointing_away(&(turn * d), *arm))
                 .sum()
         };
         let quarter = std::f64::consts::FRAC_PI_2;
@@ -170,6 +163,17 @@ impl Workcell {
             }
         }
         best.0
+    }
+
+    /// How far a motion along `direction` (world frame) points away from arm `arm` across the
+    /// build point: the horizontal part of `direction` along the unit line from the arm's base
+    /// to the build point; 1 straight away, 0 vertical or across, −1 straight back at the arm
+    /// (which would have to reach round the assembly). `None` for an unknown arm.
+    pub fn pointing_away(&self, direction: &Vector3<f64>, arm: usize) -> Option<f64> {
+        let (_, base) = self.arm_bases.get(arm)?;
+        let out = self.assembly_location.translation.vector - base.translation.vector;
+        let out = Vector3::new(out.x, out.y, 0.0).try_normalize(1e-9)?;
+        Some(Vector3::new(direction.x, direction.y, 0.0).dot(&out))
     }
 
     /// The pedestal as a box: its centre in the world and its half extents, under the grounded

@@ -119,8 +119,9 @@ pub fn execute(
     };
     let mut backend =
         RapierBackend::for_sequence(&loaded.assembly, &loaded.analysis, seq, args.options()?);
+    let seq = backend.sequence().clone();
     let start = Instant::now();
-    let run = dispatch::dispatch(kb, graph, seq, &mut backend)?;
+    let run = dispatch::dispatch(kb, graph, &seq, &mut backend)?;
     let report = backend.report(&run, start.elapsed().as_secs_f64());
     let name = &loaded.assembly.name;
     let file = out.join(format!("{name}.execution.json"));

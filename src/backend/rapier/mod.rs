@@ -11,6 +11,7 @@
 //! grounded part, pose errors against the predicted effect. Faults can be injected
 //! ([`RapierOptions`]): kitting pose noise, grasp pose noise, a forced slip.
 
+mod build;
 mod drive;
 mod goals;
 mod grasps;
@@ -23,13 +24,14 @@ mod skills;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
 use nalgebra::{Isometry3, Translation3, Vector3};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rapier3d::prelude::ImpulseJointHandle;
 
 use super::physics::{CellWorld, GripperSpec};
 use super::workcell::Workcell;
 use super::{Command, ExecutionBackend, Failure, Observation, Scene};
 use crate::analyze::Analysis;
+use crate::interpret::SkillSequence;
 use crate::kinematics::{HalfRanges, Joints, Selection, Ur};
 use crate::model::Assembly;
 pub use report::{ExecutionReport, Faults, PartOutcome, Replay, SkillOutcome};
@@ -141,19 +143,22 @@ pub struct RapierBackend<'a> {
     hypothesis: partners::Hypothesis,
     /// Look-ahead findings of the last kitting scene: held parts that leave no room.
     crowded: Vec<String>,
+    /// The skills to run, arms chosen by reach ([`RapierBackend::for_sequence`]).
+    sequence: SkillSequence,
+    /// Where `sequence` differs from the interpretation.
+    reassigned: Vec<super::reach::Reassignment>,
 }
 
 impl<'a> RapierBackend<'a> {
-    /// A backend for `asm` (with its `analysis`); `pickers[k]` is the arm that grasps part `k`
-    /// first ([`super::pickers`]), which decides its kitting tray.
-    pub fn new(
+    /// A backend for `asm` (with its `analysis`) in `cell`, running `sequence`; `pickers[k]` is
+    /// the arm that grasps part `k` first ([`super::pickers`]), which decides its kitting tray.
+    fn new(
         asm: &'a Assembly,
         analysis: &'a Analysis,
+        (cell, sequence): (Workcell, SkillSequence),
         pickers: Vec<Option<usize>>,
         options: RapierOptions,
     ) -> Self {
-        let presented = || goals::presented_cell(asm, analysis, &pickers);
-        let cell = options.workcell.clone().unwrap_or_else(presented);
         RapierBackend {
             asm,
             analysis,
@@ -188,21 +193,43 @@ impl<'a> RapierBackend<'a> {
             partner: partners::Partners::default(),
             hypothesis: partners::Hypothesis::default(),
             crowded: Vec::new(),
+            sequence,
+            reassigned: Vec::new(),
         }
     }
 
-    /// A backend for running `seq`: each part waits in the tray of the arm that grasps it first
-    /// ([`super::pickers`]).
+    /// A backend for running `seq`. The cell is turned to present the insertions to the arms
+    /// the interpretation chose ([`Workcell::presenting_yaw`]); then a part an idle arm
+    /// reaches better than the planned one is given to it ([`super::reach::by_reach`]: run
+    /// [`RapierBackend::sequence`], not `seq`); each part waits in the tray of the arm that
+    /// grasps it first ([`super::pickers`]).
     pub fn for_sequence(
         asm: &'a Assembly,
         analysis: &'a Analysis,
-        seq: &crate::interpret::SkillSequence,
+        seq: &SkillSequence,
         options: RapierOptions,
     ) -> Self {
-        let mut backend = Self::new(asm, analysis, super::pickers(asm, seq), options);
-        backend.ahead = grasps::first_insertions(asm, seq);
-        backend.partner = partners::partners(asm, seq);
+        let presented = || goals::presented_cell(asm, analysis, &super::pickers(asm, seq));
+        let cell = options.workcell.clone().unwrap_or_else(presented);
+        let (sequence, reassigned) = super::reach::by_reach(asm, analysis, seq, &cell);
+        let pickers = super::pickers(asm, &sequence);
+        let ahead = grasps::first_insertions(asm, &sequence);
+        let partner = partners::partners(asm, &sequence);
+        let mut backend = Self::new(asm, analysis, (cell, sequence), pickers, options);
+        backend.ahead = ahead;
+        backend.partner = partner;
+        backend.reassigned = reassigned;
         backend
+    }
+
+    /// The skills this backend runs: the interpretation's, with the arms chosen by reach.
+    pub fn sequence(&self) -> &SkillSequence {
+        &self.sequence
+    }
+
+    /// The stretches of skills given to another arm than the interpretation's, and why.
+    pub fn reassigned(&self) -> &[super::reach::Reassignment] {
+        &self.reassigned
     }
 
     /// The cell in use.
@@ -497,104 +524,5 @@ impl ExecutionBackend for RapierBackend<'_> {
             pose_error,
             ..self.observe(end - start)
         })
-    }
-}
-
-impl RapierBackend<'_> {
-    /// Builds the cell for `scene` (what `reset` times).
-    fn build(&mut self, scene: &Scene) -> Result<(), Failure> {
-        let asm = self.asm;
-        let mut poses = self.kitting_scene(&scene.arms)?;
-        let noise = self.options.part_noise;
-        if noise > 0.0 {
-            // A delivered part moves with its carrier.
-            let carrier: HashMap<usize, usize> = scene
-                .attached
-                .iter()
-                .filter_map(|(c, p)| Some((*self.names.get(c)?, *self.names.get(p)?)))
-                .collect();
-            let offsets: Vec<Translation3<f64>> = (0..asm.parts.len())
-                .map(|_| {
-                    let dx = self.rng.random_range(-noise..=noise);
-                    let dy = self.rng.random_range(-noise..=noise);
-                    Translation3::new(dx, dy, 0.0)
-                })
-                .collect();
-            for (k, p) in asm.parts.iter().enumerate() {
-                let mut root = k;
-                for _ in 0..asm.parts.len() {
-                    match carrier.get(&root) {
-                        Some(&c) => root = c,
-                        None => break,
-                    }
-                }
-                if !asm.parts[root].grounded && !p.grounded {
-                    poses[k] = offsets[root] * poses[k];
-                }
-            }
-        }
-        let fixed: Vec<bool> = asm.parts.iter().map(|p| p.grounded).collect();
-        let mut world = CellWorld::new(asm, self.analysis, &self.cell, &poses, &fixed);
-        for i in 0..self.arms.len() {
-            let (name, base, home) = (
-                self.arms[i].name.clone(),
-                self.arms[i].base,
-                self.arms[i].home,
-            );
-            let index = world.add_arm(&name, base, home);
-            world.add_gripper(index, self.options.gripper);
-        }
-        self.links.clear();
-        self.inserted.clear();
-        self.loosened.clear();
-        self.placed_in.clear();
-        self.kitting = poses.clone();
-        for (c, p) in &scene.attached {
-            let (Some(&c), Some(&p)) = (self.names.get(c), self.names.get(p)) else {
-                return Err(Failure::Invalid(format!(
-                    "no part `{c}` or `{p}` in the cell"
-                )));
-            };
-            if let Some(j) = world.attach(p, c) {
-                self.links.insert(c, (p, j));
-            }
-            self.inserted.insert((c, p));
-        }
-        self.replay = Replay::new(world.body_names(asm), self.options.frame_rate);
-        self.world = Some(world);
-        self.outcomes.clear();
-        self.findings = self.crowded.clone();
-        self.grasps = 0;
-        // Let the scene settle with the arms at home.
-        self.settle(0.5)?;
-        let moved: Vec<String> = (0..asm.parts.len())
-            .filter(|&k| {
-                let w = self.world.as_ref().expect("set above");
-                w.pose(k)
-                    .is_some_and(|p| crate::kinematics::pose_error(&p, &poses[k]).0 > 2e-3)
-            })
-            .map(|k| asm.parts[k].name.clone())
-            .collect();
-        if !moved.is_empty() {
-            self.findings.push(format!(
-                "kitting scene: {} moved more than 2 mm while settling",
-                moved.join(", ")
-            ));
-        }
-        let filtered: Vec<String> = self
-            .world
-            .as_ref()
-            .expect("set above")
-            .filtered_pairs()
-            .into_iter()
-            .map(|(a, b)| format!("{}–{}", asm.parts[a].name, asm.parts[b].name))
-            .collect();
-        if !filtered.is_empty() {
-            self.findings.push(format!(
-                "contacts filtered (overlapping when assembled): {}",
-                filtered.join(", ")
-            ));
-        }
-        Ok(())
     }
 }

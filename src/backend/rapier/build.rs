@@ -1,0 +1,113 @@
+//! Building the cell for a run: the kitting scene (with the part pose noise), the arms and
+//! grippers, delivered parts attached to their carriers, and a short settle whose findings
+//! (parts that moved, contacts filtered) start the report.
+
+use std::collections::HashMap;
+
+use nalgebra::Translation3;
+use rand::Rng;
+
+use super::{RapierBackend, Replay};
+use crate::backend::physics::CellWorld;
+use crate::backend::{Failure, Scene};
+
+impl RapierBackend<'_> {
+    /// Builds the cell for `scene` (what `reset` times).
+    pub(super) fn build(&mut self, scene: &Scene) -> Result<(), Failure> {
+        let asm = self.asm;
+        let mut poses = self.kitting_scene(&scene.arms)?;
+        let noise = self.options.part_noise;
+        if noise > 0.0 {
+            // A delivered part moves with its carrier.
+            let carrier: HashMap<usize, usize> = scene
+                .attached
+                .iter()
+                .filter_map(|(c, p)| Some((*self.names.get(c)?, *self.names.get(p)?)))
+                .collect();
+            let offsets: Vec<Translation3<f64>> = (0..asm.parts.len())
+                .map(|_| {
+                    let dx = self.rng.random_range(-noise..=noise);
+                    let dy = self.rng.random_range(-noise..=noise);
+                    Translation3::new(dx, dy, 0.0)
+                })
+                .collect();
+            for (k, p) in asm.parts.iter().enumerate() {
+                let mut root = k;
+                for _ in 0..asm.parts.len() {
+                    match carrier.get(&root) {
+                        Some(&c) => root = c,
+                        None => break,
+                    }
+                }
+                if !asm.parts[root].grounded && !p.grounded {
+                    poses[k] = offsets[root] * poses[k];
+                }
+            }
+        }
+        let fixed: Vec<bool> = asm.parts.iter().map(|p| p.grounded).collect();
+        let mut world = CellWorld::new(asm, self.analysis, &self.cell, &poses, &fixed);
+        for i in 0..self.arms.len() {
+            let (name, base, home) = (
+                self.arms[i].name.clone(),
+                self.arms[i].base,
+                self.arms[i].home,
+            );
+            let index = world.add_arm(&name, base, home);
+            world.add_gripper(index, self.options.gripper);
+        }
+        self.links.clear();
+        self.inserted.clear();
+        self.loosened.clear();
+        self.placed_in.clear();
+        self.kitting = poses.clone();
+        for (c, p) in &scene.attached {
+            let (Some(&c), Some(&p)) = (self.names.get(c), self.names.get(p)) else {
+                return Err(Failure::Invalid(format!(
+                    "no part `{c}` or `{p}` in the cell"
+                )));
+            };
+            if let Some(j) = world.attach(p, c) {
+                self.links.insert(c, (p, j));
+            }
+            self.inserted.insert((c, p));
+        }
+        self.replay = Replay::new(world.body_names(asm), self.options.frame_rate);
+        self.world = Some(world);
+        self.outcomes.clear();
+        self.findings = self.crowded.clone();
+        let reach = self.reassigned.iter().map(|r| format!("arm by reach: {r}"));
+        self.findings.extend(reach);
+        self.grasps = 0;
+        // Let the scene settle with the arms at home.
+        self.settle(0.5)?;
+        let moved: Vec<String> = (0..asm.parts.len())
+            .filter(|&k| {
+                let w = self.world.as_ref().expect("set above");
+                w.pose(k)
+                    .is_some_and(|p| crate::kinematics::pose_error(&p, &poses[k]).0 > 2e-3)
+            })
+            .map(|k| asm.parts[k].name.clone())
+            .collect();
+        if !moved.is_empty() {
+            self.findings.push(format!(
+                "kitting scene: {} moved more than 2 mm while settling",
+                moved.join(", ")
+            ));
+        }
+        let filtered: Vec<String> = self
+            .world
+            .as_ref()
+            .expect("set above")
+            .filtered_pairs()
+            .into_iter()
+            .map(|(a, b)| format!("{}–{}", asm.parts[a].name, asm.parts[b].name))
+            .collect();
+        if !filtered.is_empty() {
+            self.findings.push(format!(
+                "contacts filtered (overlapping when assembled): {}",
+                filtered.join(", ")
+            ));
+        }
+        Ok(())
+    }
+}
