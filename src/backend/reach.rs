@@ -2,27 +2,29 @@
 //!
 //! The interpretation gives a part to the first empty arm (Alg. 5.19 IdentifyArms), blind to
 //! where the arms stand. In a cell turned to present its screws to one arm, the first empty arm
-//! can be the one a part's insertion points back at: it would have to reach round the
-//! assembly (the BDU's pulley onto the motor shaft, 0.9 m from the left shoulder, beyond a
-//! UR5's 0.85 m). So, before the cell is built, every stretch of skills in which one arm takes
-//! a part, moves it into place and lets go, while another arm stands idle throughout, is given
-//! to the idle arm where the part's motions point clearly away from it and back at the planned
-//! arm. Nothing else changes: the same skills in the same order, each arm holding what it held.
+//! can be one that cannot hold the part where it goes (the BDU's pulley onto the motor shaft,
+//! 0.9 m from the left shoulder, beyond a UR5's reach). So, before the cell is built, every
+//! stretch of skills in which one arm takes a part, moves it into place and lets go is checked
+//! with the backend's own grasp and reach test ([`Reach`]); where the planned arm cannot put
+//! the part in place and an arm idle throughout can, the idle arm does the stretch. Where the
+//! idle arm has skills of its own later in the stretch (the screws that secure the part), it
+//! only puts the part in place, and the planned arm, if it can hold it there, takes it over: a
+//! Release and a Grasp in place, logged under the insertion's number. Nothing else changes:
+//! the same skills in the same order, each arm holding what it held from the hand-over on.
 
-use nalgebra::Vector3;
+use std::collections::HashMap;
 
-use super::workcell::Workcell;
-use crate::analyze::Analysis;
 use crate::interpret::{Skill, SkillKind, SkillSequence};
-use crate::model::Assembly;
 
-/// A planned arm keeps its stretch unless its motions point back at it at least this much
-/// (mean [`Workcell::pointing_away`]; −1 is straight back).
-const BACK: f64 = -0.5;
-
-/// …and the idle arm's score beats the planned arm's by more than this (straight back to
-/// across the build point is not enough: across is where a UR5's wrist is singular).
-const GAIN: f64 = 1.0;
+/// What an arm can do with a part, as the backend's geometry sees it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reach {
+    /// `None` if the arm can put the part in place (a grasp that fits at the final pose, at
+    /// the pre-contact pose and on the way in); else why not, for the first grasp tried.
+    pub puts_in_place: Option<String>,
+    /// Whether the arm can hold the part at its final pose (taking it over there).
+    pub holds_in_place: bool,
+}
 
 /// A stretch of skills given to another arm than the interpretation's.
 #[derive(Debug, Clone, PartialEq)]
@@ -35,68 +37,102 @@ pub struct Reassignment {
     pub part: String,
     /// The interpretation's arm.
     pub planned: String,
-    /// The arm that does it.
+    /// The arm that puts the part in place.
     pub chosen: String,
-    /// Mean [`Workcell::pointing_away`] of the part's motions for the planned arm.
-    pub planned_score: f64,
-    /// The same for the chosen arm.
-    pub chosen_score: f64,
+    /// Where the chosen arm only puts the part in place and the planned arm takes it over
+    /// there: the skill after which the hand-over (a Release by the chosen arm, a Grasp in
+    /// place by the planned one, both logged under that skill's number) comes. `None`: the
+    /// chosen arm does it all.
+    pub hand_over: Option<usize>,
+    /// Why the planned arm cannot put the part in place.
+    pub why: String,
 }
 
 impl std::fmt::Display for Reassignment {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.hand_over {
+            None => write!(
+                f,
+                "skills {}–{} ({}) by the {} arm instead of the {}",
+                self.first, self.last, self.part, self.chosen, self.planned
+            )?,
+            Some(after) => write!(
+                f,
+                "skills {}–{} ({}) by the {} arm instead of the {}, which takes the part over \
+                 in place after skill {after} (a Release and a Grasp logged under it) and holds \
+                 it to skill {}",
+                self.first, after, self.part, self.chosen, self.planned, self.last
+            )?,
+        }
         write!(
             f,
-            "skills {}–{} ({}) by the {} arm instead of the {}: the part moves back towards \
-             the {} arm ({:+.2}) and away from the {} ({:+.2})",
-            self.first,
-            self.last,
-            self.part,
-            self.chosen,
-            self.planned,
-            self.planned,
-            self.planned_score,
-            self.chosen,
-            self.chosen_score
+            ": the {} arm cannot put it in place ({})",
+            self.planned, self.why
         )
     }
 }
 
 /// `seq` with its stretches given to the arms that reach them (module doc), and what changed.
+/// `reach(arm, part)` is the backend's test (`None` for a part it does not know: kept).
 pub fn by_reach(
-    asm: &Assembly,
-    analysis: &Analysis,
     seq: &SkillSequence,
-    cell: &Workcell,
+    mut reach: impl FnMut(usize, &str) -> Option<Reach>,
 ) -> (SkillSequence, Vec<Reassignment>) {
+    let mut known: HashMap<(usize, String), Option<Reach>> = HashMap::new();
+    let mut test = |arm: usize, part: &str| -> Option<Reach> {
+        let key = (arm, part.to_string());
+        if let Some(r) = known.get(&key) {
+            return r.clone();
+        }
+        let r = reach(arm, part);
+        known.insert(key, r.clone());
+        r
+    };
     let mut skills = seq.skills.clone();
     let arms = seq.cell.arms.len();
+    let name = |a: usize| seq.cell.arms.get(a).cloned().unwrap_or_default();
     let mut holding: Vec<Option<String>> = vec![None; arms];
     let mut changes = Vec::new();
-    for i in 0..skills.len() {
-        let found = stretch(&skills, i).and_then(|(arm, part, last)| {
-            let (chosen, scores) = better_arm(asm, analysis, cell, &skills, &holding, (i, last))?;
-            Some((arm, part, last, chosen, scores))
-        });
-        if let Some((planned, part, last, chosen, (planned_score, chosen_score))) = found {
-            let name = |a: usize| seq.cell.arms.get(a).cloned().unwrap_or_default();
-            for s in &mut skills[i..=last] {
-                if s.arm == Some(planned) {
-                    s.arm = Some(chosen);
-                    s.arm_name = Some(name(chosen));
+    let mut i = 0;
+    while i < skills.len() {
+        if let Some((planned, part, last)) = stretch(&skills, i) {
+            if let Some(change) = choose(&skills, &holding, (i, last), &mut test) {
+                let (chosen, end, hand_over, why) = change;
+                for s in &mut skills[i..=end] {
+                    if s.arm == Some(planned) {
+                        s.arm = Some(chosen);
+                        s.arm_name = Some(name(chosen));
+                    }
                 }
+                if hand_over {
+                    let step = |kind: SkillKind, arm: usize| Skill {
+                        kind,
+                        arm: Some(arm),
+                        arm_name: Some(name(arm)),
+                        target: Some(part.clone()),
+                        other: None,
+                        removal: false,
+                        ..skills[end].clone()
+                    };
+                    let steps = [
+                        step(SkillKind::Release, chosen),
+                        step(SkillKind::Grasp, planned),
+                    ];
+                    skills.splice(end + 1..end + 1, steps);
+                }
+                changes.push(Reassignment {
+                    first: skills[i].index,
+                    last: skills[if hand_over { last + 2 } else { last }].index,
+                    part,
+                    planned: name(planned),
+                    chosen: name(chosen),
+                    hand_over: hand_over.then(|| skills[end].index),
+                    why,
+                });
             }
-            changes.push(Reassignment {
-                first: skills[i].index,
-                last: skills[last].index,
-                part,
-                planned: name(planned),
-                chosen: name(chosen),
-                planned_score,
-                chosen_score,
-            });
         }
         hold(&mut holding, &skills[i]);
+        i += 1;
     }
     (
         SkillSequence {
@@ -105,6 +141,45 @@ pub fn by_reach(
         },
         changes,
     )
+}
+
+/// The change for the stretch `i..=last` (its Grasp's arm and part), if one is needed and
+/// possible: (the chosen arm, the last skill it takes over, whether the planned arm takes the
+/// part over after that, why the planned arm cannot do it).
+fn choose(
+    skills: &[Skill],
+    holding: &[Option<String>],
+    (i, last): (usize, usize),
+    test: &mut impl FnMut(usize, &str) -> Option<Reach>,
+) -> Option<(usize, usize, bool, String)> {
+    let (planned, part) = (skills[i].arm?, skills[i].target.clone()?);
+    let moves = |t: &Skill| t.arm == Some(planned) && t.moved() == Some(part.as_str());
+    let first = (i + 1..=last).find(|&j| moves(&skills[j]))?;
+    if !matches!(
+        skills[first].kind,
+        SkillKind::Insert | SkillKind::Screw | SkillKind::Shift
+    ) {
+        return None;
+    }
+    let mine = test(planned, &part)?;
+    let why = mine.puts_in_place?;
+    let idle_until = |b: usize, end: usize| {
+        b != planned
+            && holding.get(b).is_some_and(Option::is_none)
+            && skills[i..=end].iter().all(|t| t.arm != Some(b))
+    };
+    let mut can = |b: usize| test(b, &part).is_some_and(|r| r.puts_in_place.is_none());
+    let others: Vec<usize> = (0..holding.len()).filter(|&b| b != planned).collect();
+    if let Some(&b) = others.iter().find(|&&b| idle_until(b, last) && can(b)) {
+        return Some((b, last, false, why));
+    }
+    // Put in place by another arm, taken over there by the planned one.
+    let over = skills[first].kind == SkillKind::Insert && first < last;
+    if !over || !mine.holds_in_place {
+        return None;
+    }
+    let b = *others.iter().find(|&&b| idle_until(b, first) && can(b))?;
+    Some((b, first, true, why))
 }
 
 /// What each arm holds after `s`: a Grasp takes its part, a Release or Screw lets go.
@@ -138,74 +213,4 @@ fn stretch(skills: &[Skill], i: usize) -> Option<(usize, String, usize)> {
         }
     }
     None
-}
-
-/// The idle arm that should do the stretch `i..=last` (its Grasp's arm moving its part)
-/// instead, with the mean scores of the planned and that arm; `None` to keep the plan.
-fn better_arm(
-    asm: &Assembly,
-    analysis: &Analysis,
-    cell: &Workcell,
-    skills: &[Skill],
-    holding: &[Option<String>],
-    (i, last): (usize, usize),
-) -> Option<(usize, (f64, f64))> {
-    let (arm, part) = (skills[i].arm?, skills[i].target.as_deref()?);
-    let motions: Vec<Vector3<f64>> = skills[i..=last]
-        .iter()
-        .filter(|t| t.arm == Some(arm) && t.moved() == Some(part))
-        .filter(|t| {
-            matches!(
-                t.kind,
-                SkillKind::Insert | SkillKind::Screw | SkillKind::Shift
-            )
-        })
-        .filter_map(|t| direction(asm, analysis, cell, part, t.onto()?))
-        .collect();
-    if motions.is_empty() {
-        return None;
-    }
-    let score = |a: usize| -> f64 {
-        let s: f64 = motions
-            .iter()
-            .filter_map(|d| cell.pointing_away(d, a))
-            .sum();
-        s / motions.len() as f64
-    };
-    let planned = score(arm);
-    if planned >= BACK {
-        return None;
-    }
-    let idle = |b: usize| {
-        b != arm
-            && holding.get(b).is_some_and(Option::is_none)
-            && skills[i..=last].iter().all(|t| t.arm != Some(b))
-    };
-    let (chosen, chosen_score) = (0..holding.len())
-        .filter(|&b| idle(b))
-        .map(|b| (b, score(b)))
-        .max_by(|x, y| x.1.total_cmp(&y.1))?;
-    (chosen_score > planned + GAIN).then_some((chosen, (planned, chosen_score)))
-}
-
-/// The way `part` moves into place on `onto`, in the world: along the insertion axis of their
-/// relation (child onto parent; the reverse where `part` is the parent), turned with the
-/// assembly into the cell. `None` if no relation joins them.
-fn direction(
-    asm: &Assembly,
-    analysis: &Analysis,
-    cell: &Workcell,
-    part: &str,
-    onto: &str,
-) -> Option<Vector3<f64>> {
-    let index = |n: &str| asm.parts.iter().position(|p| p.name == n);
-    let (p, q) = (index(part)?, index(onto)?);
-    let (r, g) = asm
-        .relations
-        .iter()
-        .zip(&analysis.relations)
-        .find(|(r, _)| (r.child, r.parent) == (p, q) || (r.child, r.parent) == (q, p))?;
-    let along = asm.parts[r.parent].pose.rotation * g.insertion_axis.into_inner();
-    let along = if r.child == p { along } else { -along };
-    Some(cell.assembly_location.rotation * along)
 }

@@ -378,6 +378,52 @@ impl CollisionWorld {
         Ok(())
     }
 
+    /// Checks arm `arm`'s hand alone (tool and pads) along a straight flange move from `from` to
+    /// `to` (world poses, orientation interpolated), at poses no more than `step` metres apart
+    /// (clamped to at least 0.1 mm; at most 10 000 poses), against every obstacle whose label is
+    /// not in `ignore`. Neither end of an insertion shows a hand that passes through what the
+    /// part goes into on the way (pads holding a flanged bearing by the faces across its axis
+    /// cross the plate it goes into); the arm's links are the joint path's check.
+    pub fn hand_sweep(
+        &self,
+        arm: usize,
+        from: &Isometry3<f64>,
+        to: &Isometry3<f64>,
+        ignore: &[&str],
+        step: f64,
+    ) -> Result<(), Hit> {
+        let Some(model) = self.arms.get(arm) else {
+            return Err(Hit::new(format!("arm {arm} does not exist")));
+        };
+        let length = (to.translation.vector - from.translation.vector).norm();
+        let n = (length / step.max(1e-4)).ceil();
+        if !n.is_finite() || n > 10_000.0 || !finite_pose(from) || !finite_pose(to) {
+            return Err(Hit::new(format!(
+                "{}: a hand sweep that cannot be checked",
+                model.name
+            )));
+        }
+        let n = (n as usize).max(1);
+        let hand: Vec<(usize, &(Isometry3<f64>, SharedShape))> = (model.tool.iter())
+            .map(|t| (TOOL, t))
+            .chain(model.pads.iter().map(|p| (PADS, p)))
+            .collect();
+        let obstacles: Vec<Body> = (self.obstacles.iter().enumerate())
+            .filter(|(_, o)| !ignore.contains(&o.label.as_str()) && finite_pose(&o.pose))
+            .map(|(i, o)| Body::new(Owner::Obstacle(i), &o.pose, o.shape.clone()))
+            .collect();
+        for i in 0..=n {
+            let flange = from.lerp_slerp(to, i as f64 / n as f64);
+            for (link, (pose, shape)) in &hand {
+                let body = Body::new(Owner::Link(arm, *link), &(flange * pose), shape.clone());
+                if let Some(o) = obstacles.iter().find(|o| self.close(&body, o)) {
+                    return Err(self.hit(body.owner, o.owner, &[]));
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Checks the straight joint-space segment from `a` to `b` at configurations no more than
     /// `step` radians apart on any joint (both ends first, then the interior in bisection
     /// order), with [`check`](Self::check)'s arguments. `step` is clamped to at least 1e-4 rad

@@ -11,6 +11,7 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rapier3d::prelude::*;
 
 use super::{from_pose, to_pose, CellWorld};
+use crate::model::Assembly;
 
 /// Half the palm's size across the flange, metres: along the opening axis and across it (the
 /// RG6's body is about 90 × 60 mm).
@@ -193,6 +194,70 @@ impl CellWorld {
                 .contact_pair(pad, collider)
                 .is_some_and(|c| c.has_any_active_contact())
         })
+    }
+
+    /// What `part` touches now (active contacts), named for a report of a part that is stuck:
+    /// other parts by name, an arm's palm or pads, else the table or pedestal. Sorted, once.
+    pub fn touching(&self, asm: &Assembly, part: usize) -> Vec<String> {
+        let Some(body) = self.bodies.get(part).copied().flatten() else {
+            return Vec::new();
+        };
+        let colliders = self.world.bodies.get(body).map(|b| b.colliders().to_vec());
+        self.touched_by(asm, &colliders.unwrap_or_default())
+    }
+
+    /// What arm `arm`'s palm and pads touch now, besides the part they hold (as
+    /// [`CellWorld::touching`]): a hand jammed against the assembly.
+    pub fn hand_touching(&self, asm: &Assembly, arm: usize) -> Vec<String> {
+        let Some(g) = self.arms.get(arm).and_then(|a| a.gripper.as_ref()) else {
+            return Vec::new();
+        };
+        let mut hand = vec![g.palm];
+        hand.extend(g.pads.iter().map(|p| p.1));
+        let held = g.held.map(|(k, _)| asm.parts[k].name.clone());
+        let mut out = self.touched_by(asm, &hand);
+        out.retain(|n| Some(n) != held.as_ref());
+        out
+    }
+
+    /// What the colliders `own` touch, besides each other.
+    fn touched_by(&self, asm: &Assembly, own: &[ColliderHandle]) -> Vec<String> {
+        let name = |other: ColliderHandle| -> String {
+            for a in &self.arms {
+                if let Some(g) = &a.gripper {
+                    if g.palm == other {
+                        return format!("{} palm", a.name);
+                    }
+                    if g.pads.iter().any(|p| p.1 == other) {
+                        return format!("{} pad", a.name);
+                    }
+                }
+            }
+            let owner = self.world.colliders.get(other).and_then(|c| c.parent());
+            let k = owner.and_then(|h| self.bodies.iter().position(|b| *b == Some(h)));
+            k.and_then(|k| asm.parts.get(k))
+                .map_or_else(|| "the table or pedestal".into(), |p| p.name.clone())
+        };
+        let mut out: Vec<String> = own
+            .iter()
+            .flat_map(|&c| {
+                self.world
+                    .contact_pairs_with(c)
+                    .filter(|pair| pair.has_any_active_contact())
+                    .map(move |pair| {
+                        if pair.collider1 == c {
+                            pair.collider2
+                        } else {
+                            pair.collider1
+                        }
+                    })
+            })
+            .filter(|other| !own.contains(other))
+            .map(name)
+            .collect();
+        out.sort();
+        out.dedup();
+        out
     }
 
     /// Attaches `part` to arm `arm`'s flange where it is now (a grasp).

@@ -400,8 +400,21 @@ impl RapierBackend<'_> {
             if error.0 > JAMMED.0 || error.1 > JAMMED.1 {
                 // Corrections that large would drive the hand into whatever holds the part.
                 let name = &self.asm.parts[part].name;
+                let (touching, hand) = self.world.as_ref().map_or_else(Default::default, |w| {
+                    (w.touching(self.asm, part), w.hand_touching(self.asm, arm))
+                });
+                let what = match (touching.is_empty(), hand.is_empty()) {
+                    (true, true) => "something is in the way".to_string(),
+                    (false, true) => format!("it touches {}", touching.join(", ")),
+                    (true, false) => format!("the hand touches {}", hand.join(", ")),
+                    (false, false) => format!(
+                        "it touches {}; the hand touches {}",
+                        touching.join(", "),
+                        hand.join(", ")
+                    ),
+                };
                 return Err(Failure::Collision(format!(
-                    "{name} is stuck {:.1} mm / {:.1}° from where it was to be: something is in the way",
+                    "{name} is stuck {:.1} mm / {:.1}° from where it was to be: {what}",
                     error.0 * 1e3,
                     error.1.to_degrees()
                 )));

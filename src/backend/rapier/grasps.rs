@@ -80,6 +80,12 @@ fn side_grasps(
     out
 }
 
+/// Spacing of the hand poses checked along an insertion ([`CollisionWorld::hand_sweep`]),
+/// metres: under the thinnest plate a pad could slip through between two of them.
+///
+/// [`CollisionWorld::hand_sweep`]: crate::backend::motion::CollisionWorld::hand_sweep
+const SWEEP_STEP: f64 = 0.002;
+
 /// How deep the pads reach over the end of a cylinder when they cannot reach further: a
 /// screw head standing 4 mm out of its plate is held by its last 3 mm, one standing 3 mm
 /// out by its last 2 mm (the pads' tips 1 mm off the plate once it is tight).
@@ -146,6 +152,10 @@ pub(super) fn closed_width(f: &PartFrames) -> f64 {
 
 /// The depth of the shallower box grasps, as a fraction of the usual one.
 const SHALLOW: f64 = 0.6;
+
+/// The depth of the shallowest box grasps, metres: a flanged bearing housing that goes
+/// through its plate leaves only its 5 mm flange out to hold, the pads' tips 1 mm off the plate.
+const BOX_EDGE: f64 = 0.004;
 
 /// Grasps synthesised for a box (half extents `h`, centred at `centre` in the part frame): from
 /// each of its six faces, the pads on either pair of side faces that fits the stroke, the tool
@@ -230,22 +240,87 @@ impl RapierBackend<'_> {
     /// clear of everything but the part) and the insertion's pre-contact pose. (Whether it also
     /// leaves the other arm room is [`Self::leaves_room`], a preference among these.)
     pub(super) fn fits_alone(&self, arm: usize, k: usize, f: &PartFrames) -> bool {
+        self.misfit(arm, k, f).is_none()
+    }
+
+    /// What arm `arm` can do with part `k` where its first insertion puts it, with the parts
+    /// in place by then ([`first_insertions`]): put it in place with some grasp
+    /// ([`Self::fits_alone`]), or at least hold it there. For [`crate::backend::reach`].
+    pub(super) fn reach(&mut self, arm: usize, k: usize) -> crate::backend::reach::Reach {
+        let saved = self.snapshot;
+        if let Some((s, before)) = self.ahead.get(k).cloned().flatten() {
+            self.snapshot = s;
+            self.in_place = before;
+        }
+        let frames = PartFrames::new(&self.asm.parts[k], &self.analysis.parts[k]);
+        let (mut why, mut holds) = (None, false);
+        let mut puts = false;
+        for g in self.grasp_candidates(k) {
+            let f = frames.with_grasp(g);
+            match self.misfit(arm, k, &f) {
+                None => {
+                    (puts, holds) = (true, true);
+                    break;
+                }
+                Some(w) => {
+                    holds = holds || self.misfit_at_final(arm, k, &f).is_none();
+                    why.get_or_insert(w);
+                }
+            }
+        }
+        self.in_place.clear();
+        self.snapshot = saved;
+        crate::backend::reach::Reach {
+            puts_in_place: (!puts).then(|| why.unwrap_or_else(|| "no grasp".into())),
+            holds_in_place: holds,
+        }
+    }
+
+    /// Why arm `arm` cannot hold `k` with `f` at its final pose; `None` if it can.
+    fn misfit_at_final(&self, arm: usize, k: usize, f: &PartFrames) -> Option<String> {
+        let tcp = self.options.gripper.tcp;
+        let names: Vec<&str> = (self.group(k).into_iter())
+            .map(|j| self.asm.parts[j].name.as_str())
+            .collect();
+        let e = poses::grasp_target(&self.goal_pose(k), f);
+        let flange = poses::flange_target(&e, tcp);
+        (self
+            .ik_free_opening(arm, &flange, &names, Some(closed_width(f)))
+            .err())
+        .map(|e| format!("at the final pose: {e}"))
+    }
+
+    /// Why [`Self::fits_alone`] is false, in words (for the trace); `None` if it fits.
+    fn misfit(&self, arm: usize, k: usize, f: &PartFrames) -> Option<String> {
         let tcp = self.options.gripper.tcp;
         // The part and what moves with it (a shaft in its motor goes through the plate too).
         let names: Vec<&str> = (self.group(k).into_iter())
             .map(|j| self.asm.parts[j].name.as_str())
             .collect();
-        let at = |pose: &Isometry3<f64>| {
-            let e = poses::grasp_target(pose, f);
-            self.ik_free_opening(
-                arm,
-                &poses::flange_target(&e, tcp),
-                &names,
-                Some(closed_width(f)),
-            )
-            .is_ok()
+        let flange =
+            |pose: &Isometry3<f64>| poses::flange_target(&poses::grasp_target(pose, f), tcp);
+        let width = Some(closed_width(f));
+        let at = |pose: &Isometry3<f64>, what: &str| {
+            (self
+                .ik_free_opening(arm, &flange(pose), &names, width)
+                .err())
+            .map(|e| format!("at the {what}: {e}"))
         };
-        at(&self.goal_pose(k)) && self.insertion_distant(k).is_none_or(|d| at(&d))
+        let goal = self.goal_pose(k);
+        if let Some(why) = self.misfit_at_final(arm, k, f) {
+            return Some(why);
+        }
+        let distant = self.insertion_distant(k)?;
+        if let Some(why) = at(&distant, "pre-contact pose") {
+            return Some(why);
+        }
+        // The hand on the way in, too: pads across the axis pass through what the part goes
+        // into.
+        let scene = self.collision_scene(arm, width);
+        (scene.world)
+            .hand_sweep(arm, &flange(&distant), &flange(&goal), &names, SWEEP_STEP)
+            .err()
+            .map(|e| format!("on the way in: {e}"))
     }
 
     /// Per part, the kitting orientation for the grasp its picker arm will use: the candidate
@@ -298,15 +373,10 @@ impl RapierBackend<'_> {
                     let tcp = self.options.gripper.tcp;
                     let flange = poses::flange_target(&e, tcp);
                     let (a, x) = (e.rotation * Vector3::x(), flange.rotation * Vector3::x());
-                    let why = self.ik_free_opening(
-                        arm,
-                        &flange,
-                        &[p.name.as_str()],
-                        Some(closed_width(&f)),
-                    );
+                    let why = self.misfit(arm, k, &f).unwrap_or_default();
                     eprintln!(
-                        "kitting candidate for {}: approach ({:.2} {:.2} {:.2}), pads along ({:.2} {:.2} {:.2}), grasp point {:.4?}: {:?}",
-                        p.name, a.x, a.y, a.z, x.x, x.y, x.z, g.translation.vector.as_slice(), why.err()
+                        "kitting candidate for {}: approach ({:.2} {:.2} {:.2}), pads along ({:.2} {:.2} {:.2}), grasp point {:.4?}: {why}",
+                        p.name, a.x, a.y, a.z, x.x, x.y, x.z, g.translation.vector.as_slice()
                     );
                 }
                 continue;
@@ -333,8 +403,9 @@ impl RapierBackend<'_> {
         let spec = &self.options.gripper;
         match &p.shape {
             Some(Shape::Box { size, pose }) => {
-                // Also held by less of its end: a part standing 15 mm out of its parent.
-                for d in [depth, SHALLOW * depth] {
+                // Also held by less of its end: a part standing 15 mm out of its parent, or
+                // only its last few millimetres (a bearing housing in its plate).
+                for d in [depth, SHALLOW * depth, BOX_EDGE.min(depth)] {
                     for b in box_grasps(pose, &(size / 2.0), spec.stroke, d) {
                         given.push(com.inverse() * b);
                     }
@@ -377,15 +448,21 @@ impl RapierBackend<'_> {
     /// The grasp frames for arm `arm` to take part `k` lying at `pose`: the first candidate that
     /// approaches from above (within 60° of straight down), is reachable without collision at
     /// the grasp and at the part's final pose; failing that, the first that approaches from
-    /// above and is reachable now; failing that, the preferred grasp.
+    /// above and is reachable now; failing that, the preferred grasp. A part in place is taken
+    /// from any side the hand reaches.
     pub(super) fn choose_grasp(&self, arm: usize, k: usize, pose: &Isometry3<f64>) -> PartFrames {
         let p = &self.asm.parts[k];
         let frames = PartFrames::new(p, &self.analysis.parts[k]);
         let tcp = self.options.gripper.tcp;
         let final_pose = self.goal_pose(k);
+        // A part in place (held for a screw, taken over from the arm that put it there) is
+        // taken from wherever the hand fits: no table under it, and it goes nowhere.
+        let in_place = self.at_final(k)
+            || self.links.contains_key(&k)
+            || self.inserted.iter().any(|(c, _)| *c == k);
         let from_above = |g: &Isometry3<f64>| {
             let approach = pose.rotation * g.rotation * -Vector3::z();
-            approach.dot(&-Vector3::z()) >= 0.5
+            in_place || approach.dot(&-Vector3::z()) >= 0.5
         };
         // Now: the pre-contact pose, and the grasp pose with the pads open around the part (the
         // straight approach between them is the grasp's own sweep; open pads must not land on
@@ -414,7 +491,7 @@ impl RapierBackend<'_> {
         };
         // At the final pose: the hand around the part, clear of everything else there (its
         // parent included: pads that would touch the parent's edge push the part off its seat).
-        let then = |f: &PartFrames| self.fits_alone(arm, k, f);
+        let then = |f: &PartFrames| in_place || self.fits_alone(arm, k, f);
         // How naturally the arm holds the part at its final pose: the gripper pointing away
         // from the arm's base (reaching out, not back towards itself).
         let base = self.arms[arm].base.translation.vector;
@@ -433,15 +510,18 @@ impl RapierBackend<'_> {
             if super::tracing() {
                 let e = poses::grasp_target(&final_pose, &f);
                 let flange = poses::flange_target(&e, tcp);
-                let a = e.rotation * Vector3::x();
+                let (a, x) = (e.rotation * Vector3::x(), flange.rotation * Vector3::x());
                 eprintln!(
-                    "grasp candidate for {}: approach ({:.2} {:.2} {:.2}) at the final pose: {:?}",
+                    "grasp candidate for {}: approach ({:.2} {:.2} {:.2}), pads along ({:.2} {:.2} {:.2}), grasp point {:.4?}: {}",
                     p.name,
                     a.x,
                     a.y,
                     a.z,
-                    self.ik_free_opening(arm, &flange, &[p.name.as_str()], Some(closed_width(&f)))
-                        .err()
+                    x.x,
+                    x.y,
+                    x.z,
+                    g.translation.vector.as_slice(),
+                    self.misfit(arm, k, &f).unwrap_or_else(|| "fits".into())
                 );
             }
             if then(&f) {

@@ -209,16 +209,22 @@ impl<'a> RapierBackend<'a> {
         seq: &SkillSequence,
         options: RapierOptions,
     ) -> Self {
-        let presented = || goals::presented_cell(asm, analysis, &super::pickers(asm, seq));
+        let planned = super::pickers(asm, seq);
+        let presented = || goals::presented_cell(asm, analysis, &planned);
         let cell = options.workcell.clone().unwrap_or_else(presented);
-        let (sequence, reassigned) = super::reach::by_reach(asm, analysis, seq, &cell);
-        let pickers = super::pickers(asm, &sequence);
-        let ahead = grasps::first_insertions(asm, &sequence);
-        let partner = partners::partners(asm, &sequence);
-        let mut backend = Self::new(asm, analysis, (cell, sequence), pickers, options);
-        backend.ahead = ahead;
-        backend.partner = partner;
-        backend.reassigned = reassigned;
+        let mut backend = Self::new(asm, analysis, (cell, seq.clone()), planned, options);
+        backend.ahead = grasps::first_insertions(asm, seq);
+        if backend.set_up_arms(&seq.cell.arms).is_ok() {
+            let names = backend.names.clone();
+            let (sequence, reassigned) = super::reach::by_reach(seq, |arm, part| {
+                names.get(part).map(|&k| backend.reach(arm, k))
+            });
+            backend.sequence = sequence;
+            backend.reassigned = reassigned;
+        }
+        backend.pickers = super::pickers(asm, &backend.sequence);
+        backend.ahead = grasps::first_insertions(asm, &backend.sequence);
+        backend.partner = partners::partners(asm, &backend.sequence);
         backend
     }
 
@@ -338,6 +344,21 @@ impl<'a> RapierBackend<'a> {
     /// the same scene.
     pub fn kitting_scene(&mut self, arms: &[String]) -> Result<Vec<Isometry3<f64>>, Failure> {
         let asm = self.asm;
+        self.set_up_arms(arms)?;
+        let turns = self.kitting_turns();
+        let poses = self.cell.kitting_poses_turned(asm, &self.pickers, &turns);
+        let off = self.cell.off_table(asm, &poses);
+        if !off.is_empty() {
+            return Err(Failure::Invalid(format!(
+                "the kitting trays run off the table for {}",
+                off.join(", ")
+            )));
+        }
+        Ok(poses)
+    }
+
+    /// The controllers of `arms`: bases, half ranges, home postures.
+    fn set_up_arms(&mut self, arms: &[String]) -> Result<(), Failure> {
         let build = self.cell.assembly_location.translation.vector;
         self.arms.clear();
         for (i, name) in arms.iter().enumerate() {
@@ -375,16 +396,7 @@ impl<'a> RapierBackend<'a> {
                 selection: sel,
             });
         }
-        let turns = self.kitting_turns();
-        let poses = self.cell.kitting_poses_turned(asm, &self.pickers, &turns);
-        let off = self.cell.off_table(asm, &poses);
-        if !off.is_empty() {
-            return Err(Failure::Invalid(format!(
-                "the kitting trays run off the table for {}",
-                off.join(", ")
-            )));
-        }
-        Ok(poses)
+        Ok(())
     }
 
     fn part(&self, name: Option<&str>) -> Result<usize, Failure> {

@@ -555,11 +555,11 @@ impl RapierBackend<'_> {
             } else {
                 continue;
             };
+            // At the exact assembled pose (within tolerance already): fixed where it is, a
+            // motor the screw's push tilted by under a degree in the other hand stays tilted.
+            let relative = self.relative(child, parent);
             let world = self.world()?;
-            let (Some(p), Some(c)) = (world.pose(parent), world.pose(child)) else {
-                continue;
-            };
-            if let Some(joint) = world.attach_at(parent, child, &(p.inverse() * c)) {
+            if let Some(joint) = world.attach_at(parent, child, &relative) {
                 self.links.insert(child, (parent, joint));
             }
         }
