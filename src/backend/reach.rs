@@ -214,3 +214,142 @@ fn stretch(skills: &[Skill], i: usize) -> Option<(usize, String, usize)> {
     }
     None
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::interpret::Cell;
+
+    /// A skill of `kind` by `arm` (0 left, 1 right) moving `part` (onto `onto`).
+    fn skill(index: usize, kind: SkillKind, arm: usize, part: &str, onto: Option<&str>) -> Skill {
+        let (target, other) = match onto {
+            Some(o) => (Some(o.to_string()), Some(part.to_string())),
+            None => (Some(part.to_string()), None),
+        };
+        Skill {
+            index,
+            kind,
+            arm: Some(arm),
+            arm_name: Some(["left", "right"][arm].to_string()),
+            target,
+            other,
+            action: Some(index),
+            label: Some(index.to_string()),
+            snapshot: None,
+            removal: false,
+        }
+    }
+
+    fn seq(skills: Vec<Skill>) -> SkillSequence {
+        SkillSequence {
+            cell: Cell::with_arms(2),
+            skills,
+        }
+    }
+
+    /// Left cannot put `far` in place but can hold it there; right can do anything.
+    fn reach(arm: usize, part: &str) -> Option<Reach> {
+        let blocked = arm == 0 && part == "far";
+        Some(Reach {
+            puts_in_place: blocked.then(|| "beyond its reach".to_string()),
+            holds_in_place: true,
+        })
+    }
+
+    fn arms(s: &SkillSequence) -> Vec<(usize, SkillKind, String)> {
+        (s.skills.iter())
+            .map(|k| (k.index, k.kind, k.arm_name.clone().unwrap_or_default()))
+            .collect()
+    }
+
+    #[test]
+    fn a_stretch_the_planned_arm_cannot_do_goes_to_the_idle_arm() {
+        use SkillKind::*;
+        let plan = seq(vec![
+            skill(1, Grasp, 0, "near", None),
+            skill(2, Insert, 0, "near", Some("base")),
+            skill(3, Release, 0, "near", None),
+            skill(4, Grasp, 0, "far", None),
+            skill(5, Insert, 0, "far", Some("base")),
+            skill(6, Release, 0, "far", None),
+        ]);
+        let (out, changes) = by_reach(&plan, reach);
+        let names: Vec<String> = arms(&out).into_iter().map(|a| a.2).collect();
+        assert_eq!(names, ["left", "left", "left", "right", "right", "right"]);
+        assert_eq!(changes.len(), 1);
+        assert_eq!((changes[0].first, changes[0].last), (4, 6));
+        assert_eq!(changes[0].hand_over, None);
+        assert!(changes[0].to_string().contains("beyond its reach"));
+    }
+
+    #[test]
+    fn an_arm_busy_later_in_the_stretch_puts_the_part_in_place_and_hands_it_over() {
+        use SkillKind::*;
+        // Left holds `far` while right screws it: right may only put it in place.
+        let plan = seq(vec![
+            skill(1, Grasp, 0, "far", None),
+            skill(2, Insert, 0, "far", Some("base")),
+            skill(3, Grasp, 1, "screw", None),
+            skill(4, Screw, 1, "screw", Some("far")),
+            skill(5, Release, 0, "far", None),
+        ]);
+        let (out, changes) = by_reach(&plan, reach);
+        let got = arms(&out);
+        let want: Vec<(usize, SkillKind, String)> = [
+            (1, Grasp, "right"),
+            (2, Insert, "right"),
+            (2, Release, "right"),
+            (2, Grasp, "left"),
+            (3, Grasp, "right"),
+            (4, Screw, "right"),
+            (5, Release, "left"),
+        ]
+        .into_iter()
+        .map(|(i, k, a)| (i, k, a.to_string()))
+        .collect();
+        assert_eq!(got, want);
+        assert_eq!(changes[0].hand_over, Some(2));
+        assert_eq!(changes[0].last, 5);
+        // The hand-over's Grasp takes the part the Release let go of.
+        assert_eq!(out.skills[3].target.as_deref(), Some("far"));
+    }
+
+    #[test]
+    fn nothing_changes_where_the_planned_arm_reaches_or_no_arm_is_free() {
+        use SkillKind::*;
+        let reachable = seq(vec![
+            skill(1, Grasp, 0, "near", None),
+            skill(2, Insert, 0, "near", Some("base")),
+            skill(3, Release, 0, "near", None),
+        ]);
+        let (out, changes) = by_reach(&reachable, reach);
+        assert_eq!(out, reachable);
+        assert!(changes.is_empty());
+        // Right holds `plate` throughout, and left cannot hold `far` in place either.
+        let busy = seq(vec![
+            skill(1, Grasp, 1, "plate", None),
+            skill(2, Grasp, 0, "far", None),
+            skill(3, Insert, 0, "far", Some("plate")),
+            skill(4, Release, 0, "far", None),
+            skill(5, Release, 1, "plate", None),
+        ]);
+        let (out, changes) = by_reach(&busy, reach);
+        assert_eq!(out, busy);
+        assert!(changes.is_empty());
+        let stuck = |arm: usize, part: &str| {
+            reach(arm, part).map(|r| Reach {
+                holds_in_place: false,
+                ..r
+            })
+        };
+        let over = seq(vec![
+            skill(1, Grasp, 0, "far", None),
+            skill(2, Insert, 0, "far", Some("base")),
+            skill(3, Grasp, 1, "screw", None),
+            skill(4, Screw, 1, "screw", Some("far")),
+            skill(5, Release, 0, "far", None),
+        ]);
+        let (out, _) = by_reach(&over, stuck);
+        assert_eq!(out, over);
+    }
+}
