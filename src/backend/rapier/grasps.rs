@@ -8,133 +8,22 @@
 //! about its centre, so every grasp has equivalents; the first one that is reachable and
 //! collision-free both now and at the final pose is used.
 
-use std::f64::consts::{FRAC_PI_2, PI};
+use std::f64::consts::PI;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
+use super::synth::{
+    box_grasps, end_grasps, side_grasps, stands_on_end, symmetries, BOX_EDGE, SHALLOW,
+};
 use super::RapierBackend;
 use crate::kinematics::poses::{self, PartFrames};
 use crate::model::Shape;
-
-/// The shape's symmetries (part frame): turns about its centre that map it onto itself.
-fn symmetries(shape: Option<&Shape>) -> Vec<Isometry3<f64>> {
-    let turns: Vec<UnitQuaternion<f64>> = match shape {
-        Some(Shape::Box { .. }) => vec![
-            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), PI),
-            UnitQuaternion::from_axis_angle(&Vector3::y_axis(), PI),
-            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), PI),
-        ],
-        Some(Shape::Cylinder { .. }) => vec![
-            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), PI),
-            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), FRAC_PI_2),
-            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), PI),
-            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -FRAC_PI_2),
-        ],
-        _ => Vec::new(),
-    };
-    let centre = match shape {
-        Some(Shape::Box { pose, .. }) | Some(Shape::Cylinder { pose, .. }) => *pose,
-        _ => Isometry3::identity(),
-    };
-    turns
-        .into_iter()
-        .map(|t| centre * t * centre.inverse())
-        .collect()
-}
-
-/// Grasps synthesised from the side of a cylinder (axis along Z of `centre`, in the part
-/// frame): approaching radially from six directions 15° apart, the pads closing across the diameter, the tool
-/// centre point `depth` inside the surface (at the axis for a thin one), at the middle and,
-/// where the pads (`half_width` either side) fit, near either end.
-fn side_grasps(
-    centre: &Isometry3<f64>,
-    radius: f64,
-    height: f64,
-    half_width: f64,
-    depth: f64,
-) -> Vec<Isometry3<f64>> {
-    let along = height / 2.0 - half_width;
-    let heights: Vec<f64> = if along > 1e-3 {
-        vec![0.0, along, -along]
-    } else {
-        vec![0.0]
-    };
-    let mut out = Vec::new();
-    // Every 15° of a quarter turn (the cylinder's symmetries add the other quarters): a part
-    // rolled to any angle has one within 7.5° of straight down.
-    for k in 0..6 {
-        let a = k as f64 * PI / 12.0;
-        // The gripper comes from +Z of the grasp frame: Z points out of the side.
-        let z = Vector3::new(a.cos(), a.sin(), 0.0);
-        let x = Vector3::z().cross(&z);
-        let y = z.cross(&x);
-        let rotation =
-            UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_basis_unchecked(&[
-                x, y, z,
-            ]));
-        for &u in &heights {
-            let at = z * (radius - depth).max(0.0) + Vector3::z() * u;
-            out.push(centre * Isometry3::from_parts(Translation3::from(at), rotation));
-        }
-    }
-    out
-}
 
 /// Spacing of the hand poses checked along an insertion ([`CollisionWorld::hand_sweep`]),
 /// metres: under the thinnest plate a pad could slip through between two of them.
 ///
 /// [`CollisionWorld::hand_sweep`]: crate::backend::motion::CollisionWorld::hand_sweep
 const SWEEP_STEP: f64 = 0.002;
-
-/// How deep the pads reach over the end of a cylinder when they cannot reach further: a
-/// screw head standing 4 mm out of its plate is held by its last 3 mm, one standing 3 mm
-/// out by its last 2 mm (the pads' tips 1 mm off the plate once it is tight).
-const END_SHALLOW: [f64; 2] = [0.003, 0.002];
-
-/// Whether a cylinder is a small part that stands steadily on an end face (no taller than two
-/// and a half diameters: it tips over only past 22°; no taller than 30 mm: the outer clutch's
-/// 50 mm hub stood up in its tray was in the way of the arm's shoulder) and is more than a
-/// disc (a disc is taken across its diameter from the side): such a part (a screw, a bolt)
-/// can wait standing in its tray and be taken along its axis.
-fn stands_on_end(radius: f64, height: f64) -> bool {
-    radius < height && height <= 5.0 * radius && height <= 0.03
-}
-
-/// Grasps synthesised along the axis of a cylinder (axis along Z of `centre`, in the part
-/// frame): the gripper coming at either end face, the pads closing across the diameter (in
-/// six directions 15° apart), the
-/// tool centre point `depth` below the face (the far end's 3 mm left clear: the pads must not
-/// reach the table under a standing part) and also only [`END_SHALLOW`] below it (what a
-/// screw going into a plate leaves out to hold), deepest first.
-fn end_grasps(centre: &Isometry3<f64>, height: f64, depth: f64) -> Vec<Isometry3<f64>> {
-    let deep = depth.min(height - END_SHALLOW[0]);
-    let mut depths = END_SHALLOW.to_vec();
-    if deep > END_SHALLOW[0] + 1e-4 {
-        depths.insert(0, deep);
-    }
-    let mut out = Vec::new();
-    for sign in [1.0, -1.0] {
-        // The gripper comes from +Z of the grasp frame: out of the end face; the pads close
-        // along X, across the diameter.
-        let rotation = if sign > 0.0 {
-            UnitQuaternion::identity()
-        } else {
-            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), PI)
-        };
-        for &d in &depths {
-            let at = Vector3::z() * sign * (height / 2.0 - d);
-            // Turned about the axis in steps of 15° (the cylinder's symmetries add the
-            // quarter turns): pads clear of neighbours 15 mm off the axis (a motor's shaft and
-            // screw heads around it).
-            for k in 0..6 {
-                let about =
-                    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), k as f64 * PI / 12.0);
-                out.push(centre * Isometry3::from_parts(Translation3::from(at), rotation * about));
-            }
-        }
-    }
-    out
-}
 
 /// The gripper's opening when closed on a part held with `f`: the part's width along the
 /// grasp's X axis (a cylinder's own, anything else its bounding box's).
@@ -148,45 +37,6 @@ pub(super) fn closed_width(f: &PartFrames) -> f64 {
         let half = (b.max - b.min) / 2.0;
         2.0 * (x.x.abs() * half.x + x.y.abs() * half.y + x.z.abs() * half.z)
     })
-}
-
-/// The depth of the shallower box grasps, as a fraction of the usual one.
-const SHALLOW: f64 = 0.6;
-
-/// The depth of the shallowest box grasps, metres: a flanged bearing housing that goes
-/// through its plate leaves only its 5 mm flange out to hold, the pads' tips 1 mm off the plate.
-const BOX_EDGE: f64 = 0.004;
-
-/// Grasps synthesised for a box (half extents `h`, centred at `centre` in the part frame): from
-/// each of its six faces, the pads on either pair of side faces that fits the stroke, the tool
-/// centre point `depth` below the face (or at the centre for a thin box).
-fn box_grasps(
-    centre: &Isometry3<f64>,
-    h: &Vector3<f64>,
-    stroke: f64,
-    depth: f64,
-) -> Vec<Isometry3<f64>> {
-    let axes = [Vector3::x(), Vector3::y(), Vector3::z()];
-    let mut out = Vec::new();
-    for a in 0..3 {
-        for sign in [1.0, -1.0] {
-            // The gripper comes from +Z of the grasp frame: Z points out of the face.
-            let z = axes[a] * sign;
-            for f in (0..3).filter(|&f| f != a) {
-                if 2.0 * h[f] > stroke {
-                    continue;
-                }
-                let x = axes[f];
-                let y = z.cross(&x);
-                let rotation = UnitQuaternion::from_rotation_matrix(
-                    &nalgebra::Rotation3::from_basis_unchecked(&[x, y, z]),
-                );
-                let at = z * (h[a] - depth).max(0.0);
-                out.push(centre * Isometry3::from_parts(Translation3::from(at), rotation));
-            }
-        }
-    }
-    out
 }
 
 /// How naturally an arm standing at `base` holds a part at `pose` with grasp `f`: the approach
@@ -579,58 +429,6 @@ pub(super) fn first_insertions(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn side_grasps_come_radially_and_close_across_the_diameter() {
-        // A cylinder of radius 5 mm and length 60 mm along Z, its centre 10 mm up.
-        let centre = Isometry3::translation(0.0, 0.0, 0.01);
-        let grasps = side_grasps(&centre, 0.005, 0.06, 0.01, 0.015);
-        // Six directions × (middle and both ends).
-        assert_eq!(grasps.len(), 18);
-        for g in &grasps {
-            let (x, z) = (g.rotation * Vector3::x(), g.rotation * Vector3::z());
-            // The gripper comes from +Z of the grasp frame: radially, never along the axis.
-            assert!(z.z.abs() < 1e-12, "{z}");
-            // The pads close across the diameter: X is normal to both the axis and the approach.
-            assert!(x.z.abs() < 1e-12 && x.dot(&z).abs() < 1e-12, "{x}");
-            // The tool centre point is on the axis (the radius is thinner than the depth), at the
-            // middle or 20 mm from it (the pads' 10 mm half width inside either end).
-            let p = g.translation.vector;
-            assert!(p.x.abs() < 1e-12 && p.y.abs() < 1e-12, "{p}");
-            let u = p.z - 0.01;
-            assert!(
-                [0.0, 0.02, -0.02].iter().any(|v| (u - v).abs() < 1e-12),
-                "{u}"
-            );
-        }
-        // A cylinder shorter than the pads' width is taken at its middle only.
-        assert_eq!(side_grasps(&centre, 0.005, 0.015, 0.01, 0.015).len(), 6);
-    }
-
-    #[test]
-    fn end_grasps_come_along_the_axis_and_leave_the_far_end_clear() {
-        // A screw 14 mm long, radius 3.5 mm, its axis along Z through the origin.
-        let centre = Isometry3::identity();
-        assert!(stands_on_end(0.0035, 0.014));
-        assert!(stands_on_end(0.00275, 0.013), "an M3 × 10 screw stands");
-        assert!(!stands_on_end(0.03, 0.001), "a disc is not stood on end");
-        assert!(!stands_on_end(0.0015, 0.08), "a straw falls over");
-        assert!(!stands_on_end(0.012, 0.05), "a hub is no screw");
-        let grasps = end_grasps(&centre, 0.014, 0.015);
-        // Both ends × (deep: 11 mm, the far end's 3 mm left clear; shallow: 3 and 2 mm) × six
-        // closing directions.
-        assert_eq!(grasps.len(), 36);
-        for g in &grasps {
-            let z = g.rotation * Vector3::z();
-            assert!((z.z.abs() - 1.0).abs() < 1e-12, "along the axis: {z}");
-            // The tool centre point on the axis, `d` below the end face it comes at.
-            let p = g.translation.vector;
-            assert!(p.x.abs() < 1e-12 && p.y.abs() < 1e-12, "{p}");
-            let d = 0.007 - p.z * z.z;
-            let depths = [0.011, 0.003, 0.002];
-            assert!(depths.iter().any(|x| (d - x).abs() < 1e-12), "{d}");
-        }
-    }
 
     #[test]
     fn a_cylinder_closes_the_gripper_to_its_diameter_in_any_direction() {

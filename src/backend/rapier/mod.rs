@@ -20,6 +20,7 @@ mod release;
 pub mod report;
 mod screw;
 mod skills;
+mod synth;
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
