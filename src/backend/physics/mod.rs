@@ -1,9 +1,9 @@
 //! The cell in rapier3d: the table, every part a rigid body with its mass properties under
 //! gravity, and fixed joints to attach parts to each other (a secured relation, a grasp).
 //!
-//! This is the physics layer the rapier backend of issue #7 is to drive; UR5 arms are
-//! multibodies on position motors ([`CellWorld::add_arm`]), without grippers or collision
-//! shapes yet. Parts collide through a convex decomposition of their meshes (fine for dynamics;
+//! This is the physics layer the rapier backend drives; UR5 arms are multibodies on position
+//! motors ([`CellWorld::add_arm`]) with parallel grippers ([`CellWorld::add_gripper`]); the
+//! arm links have no collision shapes (the motion planner keeps them clear). Parts collide through a convex decomposition of their meshes (fine for dynamics;
 //! the insertion checks use triangle meshes), primitives through their own shapes. Contacts
 //! between two parts whose collision shapes interpenetrate at their assembled poses (mated: a
 //! tight fit, a thread, a hole the convex decomposition filled; or not: a screw through a plate
