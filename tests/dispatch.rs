@@ -304,3 +304,57 @@ fn a_blocked_skill_stops_where_the_holding_arm_has_other_work_first() {
         stop.reason
     );
 }
+
+/// A backend whose arms cannot reach `part` where it lies.
+struct OutOfReach(SymbolicBackend, &'static str);
+
+impl ExecutionBackend for OutOfReach {
+    fn name(&self) -> &str {
+        "out-of-reach"
+    }
+    fn reset(&mut self, scene: &Scene) -> Result<(), Failure> {
+        self.0.reset(scene)
+    }
+    fn execute(&mut self, c: &Command) -> Result<Observation, Failure> {
+        if c.kind == SkillKind::Grasp && c.part.as_deref() == Some(self.1) {
+            return Err(Failure::Unreachable(format!("{} is out of reach", self.1)));
+        }
+        self.0.execute(c)
+    }
+}
+
+#[test]
+fn a_part_that_cannot_be_taken_is_left_out_and_the_rest_goes_on() {
+    let (kb, g) = switch();
+    // The baton cannot be taken: the pin, which goes onto it, is left out with it.
+    let seq = sequence(vec![
+        skill(1, SkillKind::Grasp, 0, Some("Baton:1"), None),
+        skill(2, SkillKind::Insert, 0, Some("Baton:1"), Some("Case:1")),
+        skill(3, SkillKind::Grasp, 1, Some("Pin:1"), None),
+        skill(4, SkillKind::Insert, 1, Some("Pin:1"), Some("Baton:1")),
+        skill(5, SkillKind::Release, 1, Some("Pin:1"), None),
+        skill(6, SkillKind::Release, 0, Some("Baton:1"), None),
+    ]);
+    flexasm::interpret::write(&kb, &g, &seq).unwrap();
+    let mut backend = OutOfReach(SymbolicBackend::new(), "Baton:1");
+    let report = dispatch(&kb, &g, &seq, &mut backend).unwrap();
+    assert!(report.stop.is_none(), "{:?}", report.stop);
+    let outcomes: Vec<(usize, &str)> = (report.records.iter())
+        .map(|r| (r.index, r.outcome.as_str()))
+        .collect();
+    assert_eq!(outcomes.len(), 6, "{outcomes:?}");
+    assert_eq!(outcomes[0], (1, "unreachable: Baton:1 is out of reach"));
+    for i in [1, 5] {
+        let o = outcomes[i].1;
+        assert!(
+            o.starts_with("not done: Baton:1 left out at skill 1: the backend could not take it"),
+            "{o}"
+        );
+    }
+    for i in [2, 3, 4] {
+        assert_eq!(
+            outcomes[i].1,
+            "not done: Pin:1 left out at skill 3: it goes onto Baton:1, which was left out"
+        );
+    }
+}

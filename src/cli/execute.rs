@@ -194,6 +194,9 @@ pub fn render(r: &ExecutionReport) -> String {
         out.push_str(&off.join("\n"));
         out.push('\n');
     }
+    for s in &r.not_done {
+        out.push_str(&format!("{s}\n"));
+    }
     for s in &r.skipped {
         out.push_str(&format!("skipped: {s}\n"));
     }

@@ -33,7 +33,8 @@ pub struct Record {
     pub start: f64,
     /// Seconds from the start.
     pub end: f64,
-    /// `ok`, `skipped: …` or the failure.
+    /// `ok`, `skipped: …` (by design: the multi-contact placeholder), `not done: …` (a part the
+    /// backend could not take, [`NOT_DONE`]) or the failure.
     pub outcome: String,
     /// Position (m) and angle (rad) error of the moved part against the predicted effect,
     /// where the backend measured it.
@@ -92,6 +93,11 @@ pub fn describe(c: &Command) -> String {
     s
 }
 
+/// How the outcome of a skill left out begins: its part could not be taken (a Grasp the
+/// backend failed at, not a slip), so that part's skills are not done and the rest of the plan
+/// goes on without it.
+pub const NOT_DONE: &str = "not done";
+
 /// Slips recovered from per run before dispatching stops.
 pub const MAX_RETRIES: usize = 3;
 
@@ -133,10 +139,30 @@ fn let_go_first(arm: &str, part: &str, queue: &mut VecDeque<Skill>) -> Option<Sk
         .flatten()
 }
 
+/// Where the part `grasp` takes goes: the part its arm next inserts, screws or shifts it onto
+/// (in `queue`, the skills after it).
+fn destination<'q>(grasp: &Skill, queue: &'q VecDeque<Skill>) -> Option<&'q str> {
+    let part = grasp.moved()?;
+    queue
+        .iter()
+        .filter(|s| s.arm_name == grasp.arm_name && s.moved() == Some(part))
+        .find(|s| s.kind != SkillKind::Release)
+        .filter(|s| {
+            matches!(
+                s.kind,
+                SkillKind::Insert | SkillKind::Screw | SkillKind::Shift
+            )
+        })?
+        .onto()
+}
+
 /// Runs `seq` on `backend`, logging every skill into the store. A backend slip (a part lost
 /// from the gripper) is recovered from up to [`MAX_RETRIES`] times by re-planning the rest
 /// from the observed state ([`recovery`]); a skill blocked by the arm holding its parent has
-/// that arm let go first, once ([`let_go_first`]); any other failure stops the run.
+/// that arm let go first, once ([`let_go_first`]); a part the backend cannot take (its Grasp
+/// fails, nothing held) is left out: its later skills are recorded as [`NOT_DONE`] and the rest
+/// of the plan goes on (a later skill that needed it fails its precondition and stops the run);
+/// any other failure stops the run.
 pub fn dispatch(
     kb: &KnowledgeBase,
     graph: &NamedNode,
@@ -157,6 +183,8 @@ pub fn dispatch(
     let mut retries = 0;
     // Skills that were blocked by the arm holding their parent, and had it let go first.
     let mut let_go_of = BTreeSet::new();
+    // Parts the backend could not take: the skill that failed, and why.
+    let mut left_out: BTreeMap<String, (usize, String)> = BTreeMap::new();
     while let Some(skill) = queue.pop_front() {
         let skill = &skill;
         let command = Command {
@@ -187,6 +215,21 @@ pub fn dispatch(
             records.push(record(
                 clock,
                 "skipped: no skill performs multi-contact actions yet".into(),
+            ));
+            continue;
+        }
+        // A part whose stretch puts it onto a part left out is left out too (before its Grasp).
+        if let (SkillKind::Grasp, Some(part)) = (skill.kind, skill.moved()) {
+            if let Some(onto) = destination(skill, &queue).filter(|o| left_out.contains_key(*o)) {
+                let why = format!("it goes onto {onto}, which was left out");
+                left_out.insert(part.to_string(), (skill.index, why));
+            }
+        }
+        if let Some((at, why)) = skill.moved().and_then(|p| left_out.get(p)) {
+            let part = skill.moved().unwrap_or_default();
+            records.push(record(
+                clock,
+                format!("{NOT_DONE}: {part} left out at skill {at}: {why}"),
             ));
             continue;
         }
@@ -226,6 +269,15 @@ pub fn dispatch(
                         queue.push_front(release);
                         continue;
                     }
+                }
+                // A Grasp that failed without a slip took nothing (its precondition had the arm
+                // empty): the part is left out.
+                if let (SkillKind::Grasp, false, Some(part)) =
+                    (skill.kind, matches!(f, Failure::Slip(_)), skill.moved())
+                {
+                    let why = format!("the backend could not take it ({f})");
+                    left_out.insert(part.to_string(), (skill.index, why));
+                    continue;
                 }
                 stop = Some(stopped(format!(
                     "the {} backend failed: {f}",

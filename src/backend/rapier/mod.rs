@@ -292,6 +292,13 @@ impl<'a> RapierBackend<'a> {
     /// The run's report after `dispatch` returned `run`, which took `wall` seconds.
     pub fn report(&self, run: &crate::dispatch::Report, wall: f64) -> ExecutionReport {
         let parts = self.part_outcomes();
+        let listed = |prefix: &str| -> Vec<String> {
+            (run.records.iter())
+                .filter(|r| r.outcome.starts_with(prefix))
+                .map(|r| format!("skill {} ({}): {}", r.index, r.kind.name(), r.outcome))
+                .collect()
+        };
+        let not_done = listed(crate::dispatch::NOT_DONE);
         let sim = self.sim_time();
         ExecutionReport {
             format: "flexasm-execution/1",
@@ -303,7 +310,7 @@ impl<'a> RapierBackend<'a> {
                 grasp_noise_mm: self.options.grasp_noise * 1e3,
                 forced_slip: self.options.forced_slip,
             },
-            complete: run.stop.is_none(),
+            complete: run.stop.is_none() && not_done.is_empty(),
             stop: run.stop.as_ref().map(|s| s.to_string()),
             assembled: parts.iter().all(|p| p.within_tolerance),
             sim_seconds: sim,
@@ -326,12 +333,8 @@ impl<'a> RapierBackend<'a> {
                         .as_ref()
                         .is_some_and(|s| s.reason.contains("failed: slip")),
                 )),
-            skipped: run
-                .records
-                .iter()
-                .filter(|r| r.outcome.starts_with("skipped"))
-                .map(|r| format!("skill {} ({}): {}", r.index, r.kind.name(), r.outcome))
-                .collect(),
+            skipped: listed("skipped"),
+            not_done,
             skills: self.outcomes.clone(),
             parts_within_tolerance: parts.iter().filter(|p| p.within_tolerance).count(),
             parts,

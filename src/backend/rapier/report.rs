@@ -139,7 +139,7 @@ pub struct ExecutionReport {
     pub seed: u64,
     /// Faults injected.
     pub faults: Faults,
-    /// Every skill ran (slips recovered from count as run).
+    /// Every skill ran (slips recovered from count as run; a skill not done does not).
     pub complete: bool,
     /// Why dispatching stopped, if it did.
     pub stop: Option<String>,
@@ -159,6 +159,8 @@ pub struct ExecutionReport {
     pub retries: usize,
     /// Skills the dispatcher skipped, with the reason (e.g. a multi-contact belt).
     pub skipped: Vec<String>,
+    /// Skills not done because their part could not be taken (the run went on without it).
+    pub not_done: Vec<String>,
     /// Per skill executed (failed attempts included).
     pub skills: Vec<SkillOutcome>,
     /// Per part.
