@@ -430,8 +430,8 @@ impl ExecutionBackend for Slow {
     }
 }
 
-/// Fails the third skill, as a physics backend that cannot reach a pose would.
-struct Failing(SymbolicBackend);
+/// Fails skill `.1`, as a physics backend that cannot reach a pose would.
+struct Failing(SymbolicBackend, usize);
 
 impl ExecutionBackend for Failing {
     fn name(&self) -> &str {
@@ -441,7 +441,7 @@ impl ExecutionBackend for Failing {
         self.0.reset(scene)
     }
     fn execute(&mut self, c: &Command) -> Result<Observation, Failure> {
-        if c.index == 3 {
+        if c.index == self.1 {
             return Err(Failure::Unreachable(format!(
                 "no pose for skill {}",
                 c.index
@@ -455,9 +455,15 @@ impl ExecutionBackend for Failing {
 fn jobs_are_bounded_report_progress_and_fail_with_reasons() {
     let mut backends = Backends::default();
     backends.add("slow", Arc::new(|| Box::new(Slow(SymbolicBackend::new()))));
+    // Skill 4 is the pin's insertion (a failure there stops the run); skill 3 its grasp (the
+    // pin is left out and the rest goes on).
     backends.add(
         "failing",
-        Arc::new(|| Box::new(Failing(SymbolicBackend::new()))),
+        Arc::new(|| Box::new(Failing(SymbolicBackend::new(), 4))),
+    );
+    backends.add(
+        "no-pin",
+        Arc::new(|| Box::new(Failing(SymbolicBackend::new(), 3))),
     );
     let s = Server::with_backends(
         Config {
@@ -500,13 +506,30 @@ fn jobs_are_bounded_report_progress_and_fail_with_reasons() {
     assert_eq!(second.status, 202, "{}", second.text());
     let failed = s.wait_job(second.json()["job"].as_u64().unwrap());
     assert_eq!(failed["state"], "failed", "{failed}");
-    assert_eq!(failed["skills_done"], 2);
+    assert_eq!(failed["skills_done"], 3);
     let error = failed["errors"][0].as_str().unwrap();
     assert!(
-        error.contains("skill 3") && error.contains("unreachable"),
+        error.contains("skill 4") && error.contains("unreachable"),
         "{error}"
     );
     assert!(!failed["state_at_stop"].as_array().unwrap().is_empty());
+    // A part the backend cannot take is left out; the job runs on and fails naming it.
+    let third = s.call(
+        "POST",
+        "/assemblies/switch/execute?backend=no-pin",
+        &[],
+        None,
+    );
+    assert_eq!(third.status, 202, "{}", third.text());
+    let partial = s.wait_job(third.json()["job"].as_u64().unwrap());
+    assert_eq!(partial["state"], "failed", "{partial}");
+    let error = partial["errors"][0].as_str().unwrap();
+    assert!(
+        error.starts_with("skill 3: Pin:1 left out") && error.contains("unreachable"),
+        "{error}"
+    );
+    // The baton's release, after the pin's skills, still ran.
+    assert_eq!(partial["skills_done"], 3, "{partial}");
 }
 
 #[test]

@@ -35,7 +35,8 @@ pub enum JobState {
     Running,
     /// Every skill ran, every precondition and effect held.
     Done,
-    /// Dispatching stopped (a precondition, an effect or the backend) or could not start.
+    /// Dispatching stopped (a precondition, an effect or the backend) or could not start, or it
+    /// went on with parts the backend could not take left out (`errors` names them).
     Failed,
 }
 
@@ -286,7 +287,16 @@ fn run(
     let (final_state, errors, facts, done) = match result {
         Ok(Ok(report)) => {
             let done = report.records.len();
+            // Parts the backend could not take were left out and the rest ran: the job did
+            // not do everything, and says which.
+            let left_out: Vec<String> = (report.left_out.iter())
+                .map(|l| format!("skill {}: {} left out: {}", l.at, l.part, l.why))
+                .collect();
+            let ok = (report.records.iter())
+                .filter(|r| r.outcome == "ok" || r.outcome.starts_with("skipped"))
+                .count();
             match report.stop {
+                None if !left_out.is_empty() => (JobState::Failed, left_out, Vec::new(), ok),
                 None => (JobState::Done, Vec::new(), Vec::new(), done),
                 Some(stop) => (
                     JobState::Failed,

@@ -75,8 +75,22 @@ pub struct Report {
     pub backend: String,
     /// Executed (and skipped) skills, in order.
     pub records: Vec<Record>,
-    /// `None` if every skill ran; else why it stopped.
+    /// `None` if dispatching went to the end of the plan; else why it stopped.
     pub stop: Option<Stop>,
+    /// Parts left out because the backend could not take them, in the order it happened: the
+    /// run went on without them, so it did not do everything even where `stop` is `None`.
+    pub left_out: Vec<LeftOut>,
+}
+
+/// A part left out of a run ([`NOT_DONE`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LeftOut {
+    /// The part.
+    pub part: String,
+    /// The skill at which it was left out (its Grasp).
+    pub at: usize,
+    /// Why: the backend's failure, or the part left out that it goes onto.
+    pub why: String,
 }
 
 /// A command in words, e.g. `Insert left 02-PLATE-01:1 → 01-BASE:1` (reports and job status).
@@ -184,7 +198,8 @@ pub fn dispatch(
     // Skills that were blocked by the arm holding their parent, and had it let go first.
     let mut let_go_of = BTreeSet::new();
     // Parts the backend could not take: the skill that failed, and why.
-    let mut left_out: BTreeMap<String, (usize, String)> = BTreeMap::new();
+    let mut left_out: Vec<LeftOut> = Vec::new();
+    let out_at = |left_out: &[LeftOut], part: &str| left_out.iter().position(|l| l.part == part);
     while let Some(skill) = queue.pop_front() {
         let skill = &skill;
         let command = Command {
@@ -220,13 +235,21 @@ pub fn dispatch(
         }
         // A part whose stretch puts it onto a part left out is left out too (before its Grasp).
         if let (SkillKind::Grasp, Some(part)) = (skill.kind, skill.moved()) {
-            if let Some(onto) = destination(skill, &queue).filter(|o| left_out.contains_key(*o)) {
-                let why = format!("it goes onto {onto}, which was left out");
-                left_out.insert(part.to_string(), (skill.index, why));
+            let onto = destination(skill, &queue).filter(|o| out_at(&left_out, o).is_some());
+            if let (Some(onto), None) = (onto, out_at(&left_out, part)) {
+                left_out.push(LeftOut {
+                    part: part.to_string(),
+                    at: skill.index,
+                    why: format!("it goes onto {onto}, which was left out"),
+                });
             }
         }
-        if let Some((at, why)) = skill.moved().and_then(|p| left_out.get(p)) {
-            let part = skill.moved().unwrap_or_default();
+        if let Some(l) = skill
+            .moved()
+            .and_then(|p| out_at(&left_out, p))
+            .map(|i| &left_out[i])
+        {
+            let (part, at, why) = (&l.part, l.at, &l.why);
             records.push(record(
                 clock,
                 format!("{NOT_DONE}: {part} left out at skill {at}: {why}"),
@@ -275,8 +298,11 @@ pub fn dispatch(
                 if let (SkillKind::Grasp, false, Some(part)) =
                     (skill.kind, matches!(f, Failure::Slip(_)), skill.moved())
                 {
-                    let why = format!("the backend could not take it ({f})");
-                    left_out.insert(part.to_string(), (skill.index, why));
+                    left_out.push(LeftOut {
+                        part: part.to_string(),
+                        at: skill.index,
+                        why: format!("the backend could not take it ({f})"),
+                    });
                     continue;
                 }
                 stop = Some(stopped(format!(
@@ -310,6 +336,7 @@ pub fn dispatch(
         backend: backend.name().to_string(),
         records,
         stop,
+        left_out,
     })
 }
 

@@ -310,7 +310,7 @@ impl<'a> RapierBackend<'a> {
                 grasp_noise_mm: self.options.grasp_noise * 1e3,
                 forced_slip: self.options.forced_slip,
             },
-            complete: run.stop.is_none() && not_done.is_empty(),
+            complete: run.stop.is_none() && run.left_out.is_empty(),
             stop: run.stop.as_ref().map(|s| s.to_string()),
             assembled: parts.iter().all(|p| p.within_tolerance),
             sim_seconds: sim,
