@@ -342,6 +342,23 @@ impl RapierBackend<'_> {
         self.settle(0.1)?;
         self.closed_on = Some(self.world()?.pad_contacts(arm, k));
         self.world()?.hold(arm, k);
+        let held = self.take_up(arm, k, pose);
+        if let Err(f) = &held {
+            // A failed Grasp holds nothing (the dispatcher may leave the part out): a part
+            // taken and then stuck on the way up is let go where it is.
+            if !matches!(f, Failure::Slip(_)) && self.world()?.held(arm) == Some(k) {
+                self.world()?.let_go(arm);
+                self.world()?.set_opening(arm, stroke);
+                self.settle(0.5)?;
+            }
+        }
+        held
+    }
+
+    /// After the pads closed on `k` (lying at `pose`): eases the grip and lifts the part to
+    /// the standby pose, or holds it where it is if it is in place.
+    fn take_up(&mut self, arm: usize, k: usize, pose: Isometry3<f64>) -> Result<(), Failure> {
+        let stroke = self.options.gripper.stroke;
         // Held by the joint now: pads still squeezing would fight it (a light part then shakes
         // in the hand by degrees).
         self.ease_grip(arm)?;
@@ -424,8 +441,10 @@ impl RapierBackend<'_> {
         let in_hand = self.flange_measured(arm).inverse() * seen;
         let flange = target * in_hand.inverse();
         match self.move_to(arm, &flange) {
-            // No standby pose: the part waits where the grasp lifted it.
-            Err(Failure::Unreachable(_)) | Err(Failure::Collision(_)) => Ok(()),
+            // No standby pose, or no way there: the part waits where the grasp lifted it.
+            Err(Failure::Unreachable(_) | Failure::Collision(_) | Failure::PathNotFound(_)) => {
+                Ok(())
+            }
             other => other,
         }
     }
