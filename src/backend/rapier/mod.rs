@@ -200,10 +200,10 @@ impl<'a> RapierBackend<'a> {
     }
 
     /// A backend for running `seq`. The cell is turned to present the insertions to the arms
-    /// the interpretation chose ([`Workcell::presenting_yaw`]); then a part an idle arm
-    /// reaches better than the planned one is given to it ([`super::reach::by_reach`]: run
-    /// [`RapierBackend::sequence`], not `seq`); each part waits in the tray of the arm that
-    /// grasps it first ([`super::pickers`]).
+    /// the interpretation chose ([`Workcell::presenting_yaw`]); then a stretch the planned arm
+    /// cannot put in place goes to an idle arm that can, or is handed over in place
+    /// ([`super::reach::by_reach`]: run [`RapierBackend::sequence`], not `seq`); each part
+    /// waits in the tray of the arm that grasps it first ([`super::pickers`]).
     pub fn for_sequence(
         asm: &'a Assembly,
         analysis: &'a Analysis,
