@@ -123,23 +123,35 @@ fn a_failed_precondition_stops_with_the_skill_the_fact_and_the_state() {
     assert!(stop.reason.contains("grasp.pre.rq"), "{}", stop.reason);
 }
 
-/// A backend whose right arm drops whatever it grasps.
-struct Butterfingers(SymbolicBackend);
+/// The symbolic backend, each command executed through `hook` (a fault a physics backend
+/// would show).
+struct Hooked<F>(SymbolicBackend, F);
 
-impl ExecutionBackend for Butterfingers {
+type Execute = fn(&Command, &mut SymbolicBackend) -> Result<Observation, Failure>;
+
+impl<F: FnMut(&Command, &mut SymbolicBackend) -> Result<Observation, Failure>> ExecutionBackend
+    for Hooked<F>
+{
     fn name(&self) -> &str {
-        "butterfingers"
+        "hooked"
     }
     fn reset(&mut self, scene: &Scene) -> Result<(), Failure> {
         self.0.reset(scene)
     }
     fn execute(&mut self, c: &Command) -> Result<Observation, Failure> {
-        let mut o = self.0.execute(c)?;
+        (self.1)(c, &mut self.0)
+    }
+}
+
+/// A backend whose right arm drops whatever it grasps.
+fn butterfingers() -> Hooked<Execute> {
+    Hooked(SymbolicBackend::new(), |c, b| {
+        let mut o = b.execute(c)?;
         if c.kind == SkillKind::Grasp && c.arm == "right" {
             o.holding.insert("right".into(), None);
         }
         Ok(o)
-    }
+    })
 }
 
 #[test]
@@ -147,7 +159,7 @@ fn an_effect_the_backend_does_not_confirm_stops_the_run() {
     let (kb, g) = switch();
     let seq = good();
     flexasm::interpret::write(&kb, &g, &seq).unwrap();
-    let report = dispatch(&kb, &g, &seq, &mut Butterfingers(SymbolicBackend::new())).unwrap();
+    let report = dispatch(&kb, &g, &seq, &mut butterfingers()).unwrap();
     let stop = report.stop.expect("the mismatch must stop the run");
     assert_eq!(stop.index, 3, "the right arm's grasp");
     assert!(
@@ -305,22 +317,14 @@ fn a_blocked_skill_stops_where_the_holding_arm_has_other_work_first() {
     );
 }
 
-/// A backend whose arms cannot reach `part` where it lies.
-struct OutOfReach(SymbolicBackend, &'static str);
-
-impl ExecutionBackend for OutOfReach {
-    fn name(&self) -> &str {
-        "out-of-reach"
-    }
-    fn reset(&mut self, scene: &Scene) -> Result<(), Failure> {
-        self.0.reset(scene)
-    }
-    fn execute(&mut self, c: &Command) -> Result<Observation, Failure> {
-        if c.kind == SkillKind::Grasp && c.part.as_deref() == Some(self.1) {
-            return Err(Failure::Unreachable(format!("{} is out of reach", self.1)));
+/// A backend whose arms cannot reach the baton where it lies.
+fn baton_out_of_reach() -> Hooked<Execute> {
+    Hooked(SymbolicBackend::new(), |c, b| {
+        if c.kind == SkillKind::Grasp && c.part.as_deref() == Some("Baton:1") {
+            return Err(Failure::Unreachable("Baton:1 is out of reach".into()));
         }
-        self.0.execute(c)
-    }
+        b.execute(c)
+    })
 }
 
 #[test]
@@ -336,7 +340,7 @@ fn a_part_that_cannot_be_taken_is_left_out_and_the_rest_goes_on() {
         skill(6, SkillKind::Release, 0, Some("Baton:1"), None),
     ]);
     flexasm::interpret::write(&kb, &g, &seq).unwrap();
-    let mut backend = OutOfReach(SymbolicBackend::new(), "Baton:1");
+    let mut backend = baton_out_of_reach();
     let report = dispatch(&kb, &g, &seq, &mut backend).unwrap();
     assert!(report.stop.is_none(), "{:?}", report.stop);
     let outcomes: Vec<(usize, &str)> = (report.records.iter())

@@ -451,6 +451,13 @@ impl ExecutionBackend for Failing {
     }
 }
 
+/// Starts the job `path` asks for (`202`) and returns its final status.
+fn finished(s: &Server, path: &str) -> serde_json::Value {
+    let started = s.call("POST", path, &[], None);
+    assert_eq!(started.status, 202, "{}", started.text());
+    s.wait_job(started.json()["job"].as_u64().unwrap())
+}
+
 #[test]
 fn jobs_are_bounded_report_progress_and_fail_with_reasons() {
     let mut backends = Backends::default();
@@ -497,14 +504,7 @@ fn jobs_are_bounded_report_progress_and_fail_with_reasons() {
     assert!(saw_running, "the job was seen running with a current skill");
     assert_eq!(s.wait_job(job)["state"], "done");
     // The slot is free again; a failing backend fails the job with the reason.
-    let second = s.call(
-        "POST",
-        "/assemblies/switch/execute?backend=failing",
-        &[],
-        None,
-    );
-    assert_eq!(second.status, 202, "{}", second.text());
-    let failed = s.wait_job(second.json()["job"].as_u64().unwrap());
+    let failed = finished(&s, "/assemblies/switch/execute?backend=failing");
     assert_eq!(failed["state"], "failed", "{failed}");
     assert_eq!(failed["skills_done"], 3);
     let error = failed["errors"][0].as_str().unwrap();
@@ -514,14 +514,7 @@ fn jobs_are_bounded_report_progress_and_fail_with_reasons() {
     );
     assert!(!failed["state_at_stop"].as_array().unwrap().is_empty());
     // A part the backend cannot take is left out; the job runs on and fails naming it.
-    let third = s.call(
-        "POST",
-        "/assemblies/switch/execute?backend=no-pin",
-        &[],
-        None,
-    );
-    assert_eq!(third.status, 202, "{}", third.text());
-    let partial = s.wait_job(third.json()["job"].as_u64().unwrap());
+    let partial = finished(&s, "/assemblies/switch/execute?backend=no-pin");
     assert_eq!(partial["state"], "failed", "{partial}");
     let error = partial["errors"][0].as_str().unwrap();
     assert!(

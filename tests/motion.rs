@@ -318,3 +318,26 @@ fn plan_rejects_bad_ends() {
     let r = plan(&boxed, 0, &start, &goal, &[], &[], &["table"], &few);
     assert!(r.is_err(), "{r:?}");
 }
+
+#[test]
+fn a_hand_sweep_finds_a_plate_between_its_two_clear_ends() {
+    // A 10 mm pad 50 mm below the flange; a 6 mm plate across the line from z 0.40 to 0.30.
+    let mut world = one_arm(vec![cuboid("plate", at(0.5, 0.0, 0.3), [0.1, 0.1, 0.003])]);
+    world.arms[0].pads = vec![(at(0.0, 0.0, 0.05), SharedShape::cuboid(0.005, 0.005, 0.005))];
+    let (from, to) = (at(0.5, 0.0, 0.30), at(0.5, 0.0, 0.18));
+    // Both ends leave the pad clear of the plate (above it at 0.35, below it at 0.23).
+    for end in [&from, &to] {
+        let pad = end * world.arms[0].pads[0].0;
+        assert!((pad.translation.z - 0.3).abs() > 0.02, "{pad}");
+    }
+    let hit = world
+        .hand_sweep(0, &from, &to, &[], 0.002)
+        .expect_err("the pad passes through the plate on the way");
+    assert!(hit.what.contains("plate"), "{hit}");
+    // Ignored, or beside the plate, the same sweep is clear.
+    world.hand_sweep(0, &from, &to, &["plate"], 0.002).unwrap();
+    let (beside_from, beside_to) = (at(0.8, 0.0, 0.30), at(0.8, 0.0, 0.18));
+    world
+        .hand_sweep(0, &beside_from, &beside_to, &[], 0.002)
+        .unwrap();
+}

@@ -256,6 +256,18 @@ mod tests {
         })
     }
 
+    /// Left puts `far` in place and holds it while right screws it.
+    fn held_while_screwed() -> SkillSequence {
+        use SkillKind::*;
+        seq(vec![
+            skill(1, Grasp, 0, "far", None),
+            skill(2, Insert, 0, "far", Some("base")),
+            skill(3, Grasp, 1, "screw", None),
+            skill(4, Screw, 1, "screw", Some("far")),
+            skill(5, Release, 0, "far", None),
+        ])
+    }
+
     fn arms(s: &SkillSequence) -> Vec<(usize, SkillKind, String)> {
         (s.skills.iter())
             .map(|k| (k.index, k.kind, k.arm_name.clone().unwrap_or_default()))
@@ -286,13 +298,7 @@ mod tests {
     fn an_arm_busy_later_in_the_stretch_puts_the_part_in_place_and_hands_it_over() {
         use SkillKind::*;
         // Left holds `far` while right screws it: right may only put it in place.
-        let plan = seq(vec![
-            skill(1, Grasp, 0, "far", None),
-            skill(2, Insert, 0, "far", Some("base")),
-            skill(3, Grasp, 1, "screw", None),
-            skill(4, Screw, 1, "screw", Some("far")),
-            skill(5, Release, 0, "far", None),
-        ]);
+        let plan = held_while_screwed();
         let (out, changes) = by_reach(&plan, reach);
         let got = arms(&out);
         let want: Vec<(usize, SkillKind, String)> = [
@@ -342,13 +348,7 @@ mod tests {
                 ..r
             })
         };
-        let over = seq(vec![
-            skill(1, Grasp, 0, "far", None),
-            skill(2, Insert, 0, "far", Some("base")),
-            skill(3, Grasp, 1, "screw", None),
-            skill(4, Screw, 1, "screw", Some("far")),
-            skill(5, Release, 0, "far", None),
-        ]);
+        let over = held_while_screwed();
         let (out, _) = by_reach(&over, stuck);
         assert_eq!(out, over);
     }

@@ -60,6 +60,14 @@ fn room_bonus(room: bool) -> f64 {
     }
 }
 
+/// Why a grasp does not fit ([`RapierBackend::fits_alone`]).
+struct Misfit {
+    /// Already at the final pose (else it holds the part there, and fails on the way in).
+    at_final: bool,
+    /// In words, for the trace and the reach report.
+    why: String,
+}
+
 /// How wide the pads open to take a part with `f`.
 pub(super) fn open_width(backend: &RapierBackend<'_>, f: &PartFrames) -> f64 {
     let stroke = backend.options.gripper.stroke;
@@ -112,9 +120,9 @@ impl RapierBackend<'_> {
                     (puts, holds) = (true, true);
                     break;
                 }
-                Some(w) => {
-                    holds = holds || self.misfit_at_final(arm, k, &f).is_none();
-                    why.get_or_insert(w);
+                Some(m) => {
+                    holds = holds || !m.at_final;
+                    why.get_or_insert(m.why);
                 }
             }
         }
@@ -126,22 +134,8 @@ impl RapierBackend<'_> {
         }
     }
 
-    /// Why arm `arm` cannot hold `k` with `f` at its final pose; `None` if it can.
-    fn misfit_at_final(&self, arm: usize, k: usize, f: &PartFrames) -> Option<String> {
-        let tcp = self.options.gripper.tcp;
-        let names: Vec<&str> = (self.group(k).into_iter())
-            .map(|j| self.asm.parts[j].name.as_str())
-            .collect();
-        let e = poses::grasp_target(&self.goal_pose(k), f);
-        let flange = poses::flange_target(&e, tcp);
-        (self
-            .ik_free_opening(arm, &flange, &names, Some(closed_width(f)))
-            .err())
-        .map(|e| format!("at the final pose: {e}"))
-    }
-
-    /// Why [`Self::fits_alone`] is false, in words (for the trace); `None` if it fits.
-    fn misfit(&self, arm: usize, k: usize, f: &PartFrames) -> Option<String> {
+    /// Why [`Self::fits_alone`] is false; `None` if it fits.
+    fn misfit(&self, arm: usize, k: usize, f: &PartFrames) -> Option<Misfit> {
         let tcp = self.options.gripper.tcp;
         // The part and what moves with it (a shaft in its motor goes through the plate too).
         let names: Vec<&str> = (self.group(k).into_iter())
@@ -156,13 +150,14 @@ impl RapierBackend<'_> {
                 .err())
             .map(|e| format!("at the {what}: {e}"))
         };
+        let misfit = |at_final: bool, why: String| Misfit { at_final, why };
         let goal = self.goal_pose(k);
-        if let Some(why) = self.misfit_at_final(arm, k, f) {
-            return Some(why);
+        if let Some(why) = at(&goal, "final pose") {
+            return Some(misfit(true, why));
         }
         let distant = self.insertion_distant(k)?;
         if let Some(why) = at(&distant, "pre-contact pose") {
-            return Some(why);
+            return Some(misfit(false, why));
         }
         // The hand on the way in, too: pads across the axis pass through what the part goes
         // into.
@@ -170,7 +165,7 @@ impl RapierBackend<'_> {
         (scene.world)
             .hand_sweep(arm, &flange(&distant), &flange(&goal), &names, SWEEP_STEP)
             .err()
-            .map(|e| format!("on the way in: {e}"))
+            .map(|e| misfit(false, format!("on the way in: {e}")))
     }
 
     /// Per part, the kitting orientation for the grasp its picker arm will use: the candidate
@@ -223,7 +218,7 @@ impl RapierBackend<'_> {
                     let tcp = self.options.gripper.tcp;
                     let flange = poses::flange_target(&e, tcp);
                     let (a, x) = (e.rotation * Vector3::x(), flange.rotation * Vector3::x());
-                    let why = self.misfit(arm, k, &f).unwrap_or_default();
+                    let why = self.misfit(arm, k, &f).map(|m| m.why).unwrap_or_default();
                     eprintln!(
                         "kitting candidate for {}: approach ({:.2} {:.2} {:.2}), pads along ({:.2} {:.2} {:.2}), grasp point {:.4?}: {why}",
                         p.name, a.x, a.y, a.z, x.x, x.y, x.z, g.translation.vector.as_slice()
@@ -307,9 +302,7 @@ impl RapierBackend<'_> {
         let final_pose = self.goal_pose(k);
         // A part in place (held for a screw, taken over from the arm that put it there) is
         // taken from wherever the hand fits: no table under it, and it goes nowhere.
-        let in_place = self.at_final(k)
-            || self.links.contains_key(&k)
-            || self.inserted.iter().any(|(c, _)| *c == k);
+        let in_place = self.in_place(k);
         let from_above = |g: &Isometry3<f64>| {
             let approach = pose.rotation * g.rotation * -Vector3::z();
             in_place || approach.dot(&-Vector3::z()) >= 0.5
@@ -371,7 +364,7 @@ impl RapierBackend<'_> {
                     x.y,
                     x.z,
                     g.translation.vector.as_slice(),
-                    self.misfit(arm, k, &f).unwrap_or_else(|| "fits".into())
+                    self.misfit(arm, k, &f).map_or_else(|| "fits".into(), |m| m.why)
                 );
             }
             if then(&f) {

@@ -234,11 +234,6 @@ impl<'a> RapierBackend<'a> {
         &self.sequence
     }
 
-    /// The stretches of skills given to another arm than the interpretation's, and why.
-    pub fn reassigned(&self) -> &[super::reach::Reassignment] {
-        &self.reassigned
-    }
-
     /// The cell in use.
     pub fn workcell(&self) -> &Workcell {
         &self.cell
@@ -448,6 +443,14 @@ impl<'a> RapierBackend<'a> {
         };
         let (dp, da) = crate::kinematics::pose_error(&(pg.inverse() * pk), &want);
         dp <= self.options.tolerance.0 && da <= self.options.tolerance.1
+    }
+
+    /// Whether part `k` is in place: at its assembled pose, linked, or inserted (a Grasp then
+    /// holds it where it is and may take it from any side).
+    pub(super) fn in_place(&self, k: usize) -> bool {
+        self.at_final(k)
+            || self.links.contains_key(&k)
+            || self.inserted.iter().any(|(c, _)| *c == k)
     }
 
     /// Whether `child` sits at its assembled pose relative to `parent`.

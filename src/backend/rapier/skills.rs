@@ -363,10 +363,7 @@ impl RapierBackend<'_> {
         // in the hand by degrees).
         self.ease_grip(arm)?;
         self.grasps += 1;
-        let placed = self.at_final(k)
-            || self.links.contains_key(&k)
-            || self.inserted.iter().any(|(c, _)| *c == k);
-        if placed {
+        if self.in_place(k) {
             // Holding a part in place (to screw against it, to shift it, to take it off): do not
             // lift; if closing the pads nudged a free part, put it back where it belongs.
             let parent = self.inserted.iter().find(|(c, _)| *c == k).map(|&(_, p)| p);
