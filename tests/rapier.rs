@@ -76,7 +76,6 @@ fn each_fixture_s_first_grasp_holds_its_part_in_physics() {
     for name in [
         "thesis/switch.json",
         "thesis/blockworld.json",
-        "thesis/perfume.json",
         "thesis/bdu.json",
         "thesis/clutch_outer.json",
         "o2ac/peg_board",
@@ -98,6 +97,36 @@ fn each_fixture_s_first_grasp_holds_its_part_in_physics() {
         assert!(first.end - first.start > 2.0, "{name}: {first:?}");
         assert!(first.tracking_error_mm < 5.0, "{name}: {first:?}");
     }
+}
+
+#[test]
+fn parts_no_grasp_can_put_in_place_are_left_out_with_the_reason_and_the_rest_goes_on() {
+    // The switch's pin sits inside the case's envelope over its whole length: every grasp has
+    // the hand in the case at the final pose. The baton is still put in and let go of.
+    let (report, outcomes, _) = run("thesis/switch.json", 6, RapierOptions::default());
+    assert!(report.stop.is_none(), "{:?}", report.stop);
+    let pin = report.left_out.iter().find(|l| l.part == "Pin:1").unwrap();
+    assert!(pin
+        .why
+        .contains("no grasp of Pin:1 lets the right arm put it in place"));
+    assert!(pin.why.contains("Case:1"), "{}", pin.why);
+    assert_eq!(
+        outcomes.iter().filter(|o| *o == "ok").count(),
+        3,
+        "{outcomes:?}"
+    );
+    // The perfume's spring goes onto the straw held in the air, over the end the right hand
+    // holds it by: no grasp of the spring gets it there.
+    let (report, _, _) = run("thesis/perfume.json", 1, RapierOptions::default());
+    let spring = &report.left_out[0];
+    assert_eq!(spring.part, "Spring:1");
+    assert!(spring.why.contains("held in the air"), "{}", spring.why);
+    assert!(spring.why.contains("right hand holding it is in the way"));
+    // The inner clutch's 1 mm plate washer gives the pads too little to hold.
+    let (report, _, _) = run("thesis/clutch_inner.json", 1, RapierOptions::default());
+    let washer = &report.left_out[0];
+    assert_eq!(washer.part, "Plate Washer:1");
+    assert!(washer.why.contains("to hold steadily"), "{}", washer.why);
 }
 
 #[test]

@@ -102,7 +102,11 @@ impl ExecutionBackend for SymbolicBackend {
                 if slot.as_deref() != Some(t.as_str()) {
                     return Err(Failure::Invalid(format!("{} does not hold {t}", c.arm)));
                 }
-                self.placed.insert(t.clone());
+                // Placed only onto a placed part: one put on a subassembly held in the air is
+                // placed with it when it goes in (`settle`).
+                if c.onto.as_ref().is_none_or(|o| self.placed.contains(o)) {
+                    self.placed.insert(t.clone());
+                }
                 if let Some(o) = &c.onto {
                     self.attached.insert((t, o.clone()));
                 }

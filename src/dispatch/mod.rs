@@ -170,12 +170,30 @@ fn destination<'q>(grasp: &Skill, queue: &'q VecDeque<Skill>) -> Option<&'q str>
         .onto()
 }
 
+/// The Release that puts the part `insertion` moves back on the table, for an insertion onto a
+/// part left out after the arm took its part (the BDU's idler pulley, held when its shaft could
+/// not be taken): the part is then left out too.
+fn put_back(insertion: &Skill) -> Option<Skill> {
+    matches!(
+        insertion.kind,
+        SkillKind::Insert | SkillKind::Screw | SkillKind::Shift
+    )
+    .then(|| Skill {
+        kind: SkillKind::Release,
+        target: insertion.moved().map(str::to_string),
+        other: None,
+        removal: true,
+        ..insertion.clone()
+    })
+}
+
 /// Runs `seq` on `backend`, logging every skill into the store. A backend slip (a part lost
 /// from the gripper) is recovered from up to [`MAX_RETRIES`] times by re-planning the rest
 /// from the observed state ([`recovery`]); a skill blocked by the arm holding its parent has
 /// that arm let go first, once ([`let_go_first`]); a part the backend cannot take (its Grasp
 /// fails, nothing held) is left out: its later skills are recorded as [`NOT_DONE`] and the rest
-/// of the plan goes on (a later skill that needed it fails its precondition and stops the run);
+/// of the plan goes on (a later skill that needed it fails its precondition and stops the run),
+/// and so is a part to go onto it (one already held is put back on the table first);
 /// any other failure stops the run.
 pub fn dispatch(
     kb: &KnowledgeBase,
@@ -200,6 +218,8 @@ pub fn dispatch(
     // Parts the backend could not take: the skill that failed, and why.
     let mut left_out: Vec<LeftOut> = Vec::new();
     let out_at = |left_out: &[LeftOut], part: &str| left_out.iter().position(|l| l.part == part);
+    // A part being put back ([`put_back`]): left out once it is on the table.
+    let mut putting_back: Option<(usize, String, String)> = None;
     while let Some(skill) = queue.pop_front() {
         let skill = &skill;
         let command = Command {
@@ -242,6 +262,18 @@ pub fn dispatch(
                     at: skill.index,
                     why: format!("it goes onto {onto}, which was left out"),
                 });
+            }
+        }
+        // A part held for an insertion onto a part left out since: back on the table first.
+        if let (Some(part), Some(onto)) = (skill.moved(), skill.onto()) {
+            if out_at(&left_out, onto).is_some() && out_at(&left_out, part).is_none() {
+                if let Some(release) = put_back(skill) {
+                    let why = format!("it goes onto {onto}, which was left out");
+                    putting_back = Some((release.index, part.to_string(), why));
+                    queue.push_front(skill.clone());
+                    queue.push_front(release);
+                    continue;
+                }
             }
         }
         if let Some(l) = skill
@@ -319,6 +351,13 @@ pub fn dispatch(
         };
         clock = done.end;
         records.push(done);
+        if let Some((at, part, why)) = putting_back.take() {
+            if skill.removal && skill.moved() == Some(part.as_str()) {
+                left_out.push(LeftOut { part, at, why });
+            } else {
+                putting_back = Some((at, part, why));
+            }
+        }
         let about: Vec<&str> = [skill.moved(), skill.onto()]
             .into_iter()
             .flatten()

@@ -14,6 +14,8 @@ use crate::kinematics::{pose_error, Joints, Ur};
 /// Largest joint step between two IK solutions of a straight move before it counts as a
 /// branch flip (the straight line passes a singularity), radians.
 pub(super) const FLIP: f64 = 0.6;
+/// How many of the free postures reaching a pose a move tries to plan a path to, best first.
+const GOAL_BRANCHES: usize = 3;
 /// A straight-move step with a larger joint jump is resampled 2^this times finer.
 const SINGULAR_DEPTH: u32 = 8;
 /// Straight moves are cut into steps of at most this length (m) and angle (rad).
@@ -205,9 +207,7 @@ impl RapierBackend<'_> {
         flange: &Isometry3<f64>,
         opening: Option<f64>,
     ) -> Result<(), Failure> {
-        let q = self.ik_free_opening(arm, flange, &[], opening)?;
-        let start = self.arms[arm].q;
-        let path = self.plan_path(arm, &start, &q, opening)?;
+        let path = self.plan_to(arm, flange, opening, |_, q| q)?;
         self.follow(arm, &path, 1.0)
     }
 
@@ -231,6 +231,22 @@ impl RapierBackend<'_> {
         ignore: &[&str],
         opening: Option<f64>,
     ) -> Result<Joints, Failure> {
+        self.free_postures(arm, flange, ignore, opening, 1)
+            .map(|mut q| q.remove(0))
+    }
+
+    /// Up to `most` collision-free configurations reaching `flange`, best first: the nearest
+    /// branch within the half ranges if it is free, then the free ones of all branches by
+    /// distance from the arm's command. Never empty: none free is an error saying what the
+    /// preferred posture hits.
+    fn free_postures(
+        &self,
+        arm: usize,
+        flange: &Isometry3<f64>,
+        ignore: &[&str],
+        opening: Option<f64>,
+        most: usize,
+    ) -> Result<Vec<Joints>, Failure> {
         let preferred = self.ik(arm, flange, &self.arms[arm].q);
         if let Err(e) = &preferred {
             // Not even outside the half ranges: unreachable.
@@ -246,34 +262,74 @@ impl RapierBackend<'_> {
             }
         }
         let free = |q: &Joints| scene.world.check(arm, q, &others, &scene.held, ignore);
+        let mut found = Vec::new();
         // Out of the half ranges only: any free branch will do, as where the preferred collides.
         let first_hit = match preferred.map(|q| (free(&q), q)) {
-            Ok((Ok(()), q)) => return Ok(q),
+            Ok((Ok(()), q)) => {
+                found.push(q);
+                String::new()
+            }
             Ok((Err(hit), _)) => hit.to_string(),
             Err(_) => "none within the half ranges".to_string(),
         };
         let a = &self.arms[arm];
-        let local = a.base.inverse() * flange;
-        let solutions = match Ur::UR5.inverse(&local) {
-            Ok(s) => s,
-            Err(_) => Ur::UR5.inverse_with_q6(&local, a.q[5]).unwrap_or_default(),
-        };
-        let mut candidates: Vec<(f64, Joints)> = solutions
-            .iter()
-            .filter_map(|q| Ur::UR5.limits.wrap_near(q, &a.q))
-            .map(|q| (a.selection.distance(&q, &a.q), q))
-            .collect();
-        candidates.sort_by(|x, y| x.0.total_cmp(&y.0));
-        candidates
-            .into_iter()
-            .map(|(_, q)| q)
-            .find(|q| free(q).is_ok())
-            .ok_or_else(|| {
-                Failure::Collision(format!(
-                    "{} arm: every posture reaching the pose collides ({first_hit} in the preferred one)",
-                    a.name
-                ))
-            })
+        if found.len() < most {
+            let local = a.base.inverse() * flange;
+            let solutions = match Ur::UR5.inverse(&local) {
+                Ok(s) => s,
+                Err(_) => Ur::UR5.inverse_with_q6(&local, a.q[5]).unwrap_or_default(),
+            };
+            let mut candidates: Vec<(f64, Joints)> = solutions
+                .iter()
+                .filter_map(|q| Ur::UR5.limits.wrap_near(q, &a.q))
+                .map(|q| (a.selection.distance(&q, &a.q), q))
+                .collect();
+            candidates.sort_by(|x, y| x.0.total_cmp(&y.0));
+            let new = |q: &Joints, found: &[Joints]| {
+                (found.iter()).all(|f| f.iter().zip(q).any(|(a, b)| (a - b).abs() > 1e-6))
+            };
+            for (_, q) in candidates {
+                if found.len() >= most {
+                    break;
+                }
+                if new(&q, &found) && free(&q).is_ok() {
+                    found.push(q);
+                }
+            }
+        }
+        if found.is_empty() {
+            return Err(Failure::Collision(format!(
+                "{} arm: every posture reaching the pose collides ({first_hit} in the preferred one)",
+                a.name
+            )));
+        }
+        Ok(found)
+    }
+
+    /// A path for `arm` from where it is to one of the free postures reaching `flange` (at most
+    /// [`GOAL_BRANCHES`] of them, best first; `fit` adjusts each, e.g. the wrist turn a screw
+    /// needs): where the sampling planner finds no way to the best posture, another branch can
+    /// have one (a screw hole next to a plate is reached with the elbow up, not down).
+    pub(super) fn plan_to(
+        &mut self,
+        arm: usize,
+        flange: &Isometry3<f64>,
+        opening: Option<f64>,
+        fit: impl Fn(&Self, Joints) -> Joints,
+    ) -> Result<Vec<Joints>, Failure> {
+        let goals = self.free_postures(arm, flange, &[], opening, GOAL_BRANCHES)?;
+        let start = self.arms[arm].q;
+        let mut first = None;
+        for q in goals {
+            let q = fit(self, q);
+            match self.plan_path(arm, &start, &q, opening) {
+                Err(f @ Failure::PathNotFound(_)) => {
+                    first.get_or_insert(f);
+                }
+                other => return other,
+            }
+        }
+        Err(first.unwrap_or_else(|| Failure::PathNotFound("no posture".into())))
     }
 
     /// A joint-space move of `arm` to `goal`.

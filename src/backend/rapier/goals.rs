@@ -7,6 +7,11 @@ use rapier3d::prelude::SharedShape;
 
 use super::skills::{planner_shape, MARGIN};
 use super::RapierBackend;
+
+/// Height of the standby pose above the build point, metres.
+const STANDBY_HEIGHT: f64 = 0.25;
+/// How far to the arm's side of the build point the standby pose is, metres.
+const STANDBY_SIDE: f64 = 0.12;
 use crate::backend::motion::to_parry;
 use crate::kinematics::poses::{self, PartFrames};
 
@@ -18,6 +23,58 @@ impl RapierBackend<'_> {
             .get(self.snapshot)
             .map_or(self.asm.parts[k].pose, |poses| poses[k]);
         self.cell.assembly_location * pose
+    }
+
+    /// Where arm `arm` holds part `k` waiting for its insertion (the standby pose): in its
+    /// assembled orientation, its centre of mass above the build point on the arm's side, or
+    /// right above it where the other arm will put a part on it there (within both arms' reach).
+    pub(super) fn standby_pose(&self, arm: usize, k: usize) -> Isometry3<f64> {
+        let build = self.cell.assembly_location.translation.vector;
+        let base = self.arms[arm].base.translation.vector;
+        let side = if self.partner.in_air.get(k).copied().unwrap_or(false) {
+            Vector3::zeros()
+        } else {
+            Vector3::new(base.x - build.x, 0.0, 0.0).normalize() * STANDBY_SIDE
+        };
+        let rotation = self.cell.assembly_location.rotation * self.asm.parts[k].pose.rotation;
+        let com = self.asm.parts[k].center_of_mass.coords;
+        let at = build + side + Vector3::new(0.0, 0.0, STANDBY_HEIGHT) - rotation * com;
+        Isometry3::from_parts(Translation3::from(at), rotation)
+    }
+
+    /// Where part `k`'s parent is when `k` is first inserted onto it: held in the air at the
+    /// standby pose by the other arm (the perfume's straw, the BDU's shafts), else at its final
+    /// pose. `None` for a part never inserted.
+    fn first_parent(&self, k: usize) -> Option<(usize, Isometry3<f64>)> {
+        if let Some(&Some(parent)) = self.partner.onto_in_air.get(k) {
+            let holder = self.pickers.get(parent).copied().flatten().unwrap_or(0);
+            return Some((parent, self.standby_pose(holder, parent)));
+        }
+        let r = self.relation_of(|r| r.child == k)?;
+        let parent = self.asm.relations[r].parent;
+        Some((parent, self.goal_pose(parent)))
+    }
+
+    /// Where part `k`'s first insertion puts it in the world: its final pose, or, inserted onto
+    /// a part held in the air, that pose relative to its parent where the parent is held.
+    pub(super) fn insertion_goal(&self, k: usize) -> Isometry3<f64> {
+        match self.partner.onto_in_air.get(k).copied().flatten() {
+            Some(parent) => self.first_parent(k).map_or(self.goal_pose(k), |(_, at)| {
+                at * self.goal_pose(parent).inverse() * self.goal_pose(k)
+            }),
+            None => self.goal_pose(k),
+        }
+    }
+
+    /// Where part `k` will be at the pre-contact pose of its first insertion
+    /// ([`Self::insertion_goal`]): moved back from there along the insertion axis by the
+    /// approach distance.
+    pub(super) fn insertion_distant(&self, k: usize) -> Option<Isometry3<f64>> {
+        let (parent, at) = self.first_parent(k)?;
+        let r = self.relation(k, parent)?;
+        let axis = at.rotation * self.analysis.relations[r].insertion_axis.into_inner();
+        let distance = self.approach_distance_at(k, parent, &at);
+        Some(Translation3::from(-axis * distance) * self.insertion_goal(k))
     }
 
     /// The world pose of `child` assembled on `parent` where `parent` is now. A part that only

@@ -13,9 +13,11 @@ use std::f64::consts::PI;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 use super::synth::{
-    box_grasps, end_grasps, side_grasps, stands_on_end, symmetries, BOX_EDGE, SHALLOW,
+    box_grasps, end_grasps, pads_hold, rests_steadily, side_grasps, stands_on_end, symmetries,
+    BOX_EDGE, MIN_HOLD, SHALLOW,
 };
 use super::RapierBackend;
+use crate::backend::Failure;
 use crate::kinematics::poses::{self, PartFrames};
 use crate::model::Shape;
 
@@ -83,17 +85,6 @@ fn upright(g: &Isometry3<f64>) -> UnitQuaternion<f64> {
 }
 
 impl RapierBackend<'_> {
-    /// Where part `k` will be at the pre-contact pose of its insertion, its parent at its final
-    /// pose: its final pose moved back along the insertion axis by the approach distance.
-    fn insertion_distant(&self, k: usize) -> Option<Isometry3<f64>> {
-        let r = self.relation_of(|r| r.child == k)?;
-        let parent = self.asm.relations[r].parent;
-        let axis = self.goal_pose(parent).rotation
-            * self.analysis.relations[r].insertion_axis.into_inner();
-        let distance = self.approach_distance_at(k, parent, &self.goal_pose(parent));
-        Some(Translation3::from(-axis * distance) * self.goal_pose(k))
-    }
-
     /// Whether arm `arm` holding `k` with `f` reaches the final pose (gripper closed on the part,
     /// clear of everything but the part) and the insertion's pre-contact pose. (Whether it also
     /// leaves the other arm room is [`Self::leaves_room`], a preference among these.)
@@ -151,14 +142,41 @@ impl RapierBackend<'_> {
             .map(|e| format!("at the {what}: {e}"))
         };
         let misfit = |at_final: bool, why: String| Misfit { at_final, why };
-        let goal = self.goal_pose(k);
-        if let Some(why) = at(&goal, "final pose") {
-            return Some(misfit(true, why));
+        let goal = self.insertion_goal(k);
+        let in_air = self.partner.onto_in_air.get(k).copied().flatten();
+        let place = match in_air {
+            Some(p) => format!("place on {} held in the air", self.asm.parts[p].name),
+            None => "final pose".into(),
+        };
+        // Onto a part held in the air: past the hand that holds it, that arm standing there.
+        let mut assumed = false;
+        if in_air.is_some() {
+            if let Some(why) = self.holder_in_the_path(k, None) {
+                return Some(misfit(true, why));
+            }
+            let hand = in_air.and_then(|p| self.holder_hand(p));
+            if let (Some((holder, flange, _)), None) = (hand, self.hypothesis.posture.get()) {
+                if let Ok(q) = self.ik(holder, &flange, &self.arms[holder].q) {
+                    self.hypothesis.posture.set(Some((holder, q)));
+                    assumed = true;
+                }
+            }
+        }
+        let checks = || {
+            if let Some(why) = at(&goal, &place) {
+                return Some(misfit(true, why));
+            }
+            let distant = self.insertion_distant(k)?;
+            at(&distant, "pre-contact pose").map(|why| misfit(false, why))
+        };
+        let failed = checks();
+        if assumed {
+            self.hypothesis.posture.set(None);
+        }
+        if failed.is_some() {
+            return failed;
         }
         let distant = self.insertion_distant(k)?;
-        if let Some(why) = at(&distant, "pre-contact pose") {
-            return Some(misfit(false, why));
-        }
         // The hand on the way in, too: pads across the axis pass through what the part goes
         // into.
         let scene = self.collision_scene(arm, width);
@@ -176,41 +194,59 @@ impl RapierBackend<'_> {
     pub(super) fn kitting_turns(&mut self) -> Vec<Option<UnitQuaternion<f64>>> {
         let saved = self.snapshot;
         self.crowded.clear();
-        let turns = (0..self.asm.parts.len())
-            .map(|k| {
-                let arm = self.pickers.get(k).copied().flatten()?;
-                if let Some((s, before)) = self.ahead.get(k).cloned().flatten() {
-                    self.snapshot = s;
-                    self.in_place = before;
-                }
-                let turn = self.kitting_turn(arm, k);
-                self.in_place.clear();
-                if let (Some((_, false)), Some(&Some((other, part)))) = (turn, self.partner.held.get(k)) {
-                    self.crowded.push(format!(
-                        "look-ahead: no grasp of {} by the {} arm leaves the {} arm room to put {} on it while it holds it (the plan holds it until secured; blocked there, the dispatcher has it let go of first)",
-                        self.asm.parts[k].name,
-                        self.arms[arm].name,
-                        self.arms[other].name,
-                        self.asm.parts[part].name
-                    ));
-                }
-                turn.map(|(t, _)| t)
-            })
-            .collect();
+        let n = self.asm.parts.len();
+        self.kitted = vec![None; n];
+        let mut turns = vec![None; n];
+        // A part put on one held in the air is judged with the hand that holds that one, as
+        // its own kitting turn has it hold it: those parts last.
+        let (onto_air, first): (Vec<usize>, Vec<usize>) =
+            (0..n).partition(|&k| self.partner.onto_in_air[k].is_some());
+        for k in first.into_iter().chain(onto_air) {
+            let Some(arm) = self.pickers.get(k).copied().flatten() else {
+                continue;
+            };
+            if let Some((s, before)) = self.ahead.get(k).cloned().flatten() {
+                self.snapshot = s;
+                self.in_place = before;
+            }
+            let turn = self.kitting_turn(arm, k);
+            self.in_place.clear();
+            if let (Some((_, _, false)), Some(&Some((other, part)))) =
+                (turn, self.partner.held.get(k))
+            {
+                self.crowded.push(format!(
+                    "look-ahead: no grasp of {} by the {} arm leaves the {} arm room to put {} on it while it holds it (the plan holds it until secured; blocked there, the dispatcher has it let go of first)",
+                    self.asm.parts[k].name,
+                    self.arms[arm].name,
+                    self.arms[other].name,
+                    self.asm.parts[part].name
+                ));
+            }
+            if let Some((t, g, _)) = turn {
+                (turns[k], self.kitted[k]) = (Some(t), Some(g));
+            }
+        }
         self.snapshot = saved;
         turns
     }
 
-    /// The kitting turn of part `k` for arm `arm`, and whether the grasp it is for leaves the
-    /// other arm room ([`Self::leaves_room`]; true where no other arm comes).
-    fn kitting_turn(&self, arm: usize, k: usize) -> Option<(UnitQuaternion<f64>, bool)> {
+    /// The kitting turn of part `k` for arm `arm`, the grasp it is for, and whether that grasp
+    /// leaves the other arm room ([`Self::leaves_room`]; true where no other arm comes).
+    fn kitting_turn(
+        &self,
+        arm: usize,
+        k: usize,
+    ) -> Option<(UnitQuaternion<f64>, Isometry3<f64>, bool)> {
         let a = self.arms.get(arm)?;
         let p = &self.asm.parts[k];
         let frames = PartFrames::new(p, &self.analysis.parts[k]);
-        let final_pose = self.goal_pose(k);
+        let final_pose = self.insertion_goal(k);
         let base = a.base.translation.vector;
         let mut best: Option<(f64, Isometry3<f64>, bool)> = None;
         for g in self.grasp_candidates(k) {
+            if !rests_steadily(p.shape.as_ref(), &upright(&g)) {
+                continue;
+            }
             let f = frames.with_grasp(g);
             if !self.fits_alone(arm, k, &f) {
                 if super::tracing() {
@@ -232,11 +268,12 @@ impl RapierBackend<'_> {
                 best = Some((score, g, room));
             }
         }
-        best.map(|(_, g, room)| (upright(&g), room))
+        best.map(|(_, g, room)| (upright(&g), g, room))
     }
 
     /// Every grasp of part `k` (relative to its centre of mass): the preferred one first, the
-    /// alternatives, their symmetric images, each also turned half a turn about its approach.
+    /// alternatives, their symmetric images, each also turned half a turn about its approach;
+    /// only those that give the pads [`MIN_HOLD`] of the part to hold ([`pads_hold`]).
     pub(super) fn grasp_candidates(&self, k: usize) -> Vec<Isometry3<f64>> {
         let p = &self.asm.parts[k];
         let g = &self.analysis.parts[k];
@@ -274,6 +311,13 @@ impl RapierBackend<'_> {
             }
             _ => {}
         }
+        let frames = PartFrames::new(p, g);
+        let holds = |grasp: &Isometry3<f64>| {
+            let e = poses::grasp_target(&Isometry3::identity(), &frames.with_grasp(*grasp));
+            let flange = poses::flange_target(&e, spec.tcp);
+            pads_hold(p.shape.as_ref(), &flange, spec).is_none_or(|h| h >= MIN_HOLD - 1e-9)
+        };
+        given.retain(holds);
         let mut out = Vec::new();
         let flip = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), PI);
         let images: Vec<Isometry3<f64>> = std::iter::once(Isometry3::identity())
@@ -290,16 +334,31 @@ impl RapierBackend<'_> {
         out
     }
 
-    /// The grasp frames for arm `arm` to take part `k` lying at `pose`: the first candidate that
-    /// approaches from above (within 60° of straight down), is reachable without collision at
-    /// the grasp and at the part's final pose; failing that, the first that approaches from
-    /// above and is reachable now; failing that, the preferred grasp. A part in place is taken
-    /// from any side the hand reaches.
-    pub(super) fn choose_grasp(&self, arm: usize, k: usize, pose: &Isometry3<f64>) -> PartFrames {
+    /// The grasp frames for arm `arm` to take part `k` lying at `pose`: of the candidates that
+    /// approach from above (within 60° of straight down) and are reachable without collision
+    /// now, the most natural one that also puts the part in place ([`Self::fits_alone`]; with
+    /// the other arm gone home if it is in the way), preferring those that leave the other arm
+    /// room. An error where none puts it in place: the part is not taken (the dispatcher leaves
+    /// it out and says why). Where none is even reachable now, the preferred grasp (the Grasp
+    /// then fails saying why). A part in place is taken from any side the hand reaches.
+    pub(super) fn choose_grasp(
+        &self,
+        arm: usize,
+        k: usize,
+        pose: &Isometry3<f64>,
+    ) -> Result<PartFrames, Failure> {
         let p = &self.asm.parts[k];
         let frames = PartFrames::new(p, &self.analysis.parts[k]);
         let tcp = self.options.gripper.tcp;
-        let final_pose = self.goal_pose(k);
+        let final_pose = self.insertion_goal(k);
+        let all = self.grasp_candidates(k);
+        if all.is_empty() {
+            return Err(Failure::Unreachable(format!(
+                "no grasp gives the pads {:.0} mm of {} to hold steadily (its shape is too thin where they close on it)",
+                MIN_HOLD * 1e3,
+                p.name
+            )));
+        }
         // A part in place (held for a screw, taken over from the arm that put it there) is
         // taken from wherever the hand fits: no table under it, and it goes nowhere.
         let in_place = self.in_place(k);
@@ -332,26 +391,18 @@ impl RapierBackend<'_> {
                     && self.ik_free_opening(arm, &exact, ignored, open).is_ok()
             })
         };
-        // At the final pose: the hand around the part, clear of everything else there (its
-        // parent included: pads that would touch the parent's edge push the part off its seat).
-        let then = |f: &PartFrames| in_place || self.fits_alone(arm, k, f);
         // How naturally the arm holds the part at its final pose: the gripper pointing away
         // from the arm's base (reaching out, not back towards itself).
         let base = self.arms[arm].base.translation.vector;
         let outward = |f: &PartFrames| naturalness(&final_pose, f, &base);
-        let mut fallback = None;
-        let mut best: Option<(f64, PartFrames)> = None;
-        for g in self.grasp_candidates(k) {
-            if !from_above(&g) {
-                continue;
-            }
-            let f = frames.with_grasp(g);
-            if !now(&f) {
-                continue;
-            }
-            fallback.get_or_insert(f);
-            if super::tracing() {
-                let e = poses::grasp_target(&final_pose, &f);
+        let candidates: Vec<PartFrames> = (all.into_iter())
+            .filter(from_above)
+            .map(|g| frames.with_grasp(g))
+            .filter(now)
+            .collect();
+        if super::tracing() {
+            for f in &candidates {
+                let e = poses::grasp_target(&final_pose, f);
                 let flange = poses::flange_target(&e, tcp);
                 let (a, x) = (e.rotation * Vector3::x(), flange.rotation * Vector3::x());
                 eprintln!(
@@ -363,18 +414,51 @@ impl RapierBackend<'_> {
                     x.x,
                     x.y,
                     x.z,
-                    g.translation.vector.as_slice(),
-                    self.misfit(arm, k, &f).map_or_else(|| "fits".into(), |m| m.why)
+                    f.grasp_about_com.translation.vector.as_slice(),
+                    self.misfit(arm, k, f).map_or_else(|| "fits".into(), |m| m.why)
                 );
             }
-            if then(&f) {
-                let score = outward(&f) + room_bonus(self.leaves_room(arm, k, &f));
+        }
+        let best = |b: &Self| {
+            let mut best: Option<(f64, &PartFrames)> = None;
+            // At the final pose: the hand around the part, clear of everything else there (its
+            // parent included: pads that would touch the parent's edge push it off its seat).
+            for f in candidates
+                .iter()
+                .filter(|f| in_place || b.fits_alone(arm, k, f))
+            {
+                let score = outward(f) + room_bonus(b.leaves_room(arm, k, f));
                 if best.as_ref().is_none_or(|(s, _)| score > *s + 1e-9) {
                     best = Some((score, f));
                 }
             }
+            best.map(|(_, f)| *f)
+        };
+        // None fits with the other arm where it is: with it gone home, having let go of what it
+        // holds in place (the dispatcher has it let go first when it is in the way).
+        let chosen = best(self).or_else(|| {
+            let other = (0..self.arms.len()).find(|&a| a != arm)?;
+            self.hypothesis
+                .posture
+                .set(Some((other, self.arms[other].home)));
+            self.hypothesis.let_go.set(Some(other));
+            let f = best(self);
+            self.hypothesis.posture.set(None);
+            self.hypothesis.let_go.set(None);
+            f
+        });
+        match (chosen, candidates.first()) {
+            (Some(f), _) => Ok(f),
+            // None even reachable where it lies: the Grasp says why with the preferred grasp.
+            (None, None) => Ok(frames),
+            (None, Some(f)) => Err(Failure::Unreachable(format!(
+                "no grasp of {} lets the {} arm put it in place ({} grasps reach it where it lies; the first: {})",
+                p.name,
+                self.arms[arm].name,
+                candidates.len(),
+                self.misfit(arm, k, f).map_or_else(String::new, |m| m.why)
+            ))),
         }
-        best.map(|(_, f)| f).or(fallback).unwrap_or(frames)
     }
 }
 

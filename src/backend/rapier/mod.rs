@@ -144,6 +144,8 @@ pub struct RapierBackend<'a> {
     hypothesis: partners::Hypothesis,
     /// Look-ahead findings of the last kitting scene: held parts that leave no room.
     crowded: Vec<String>,
+    /// Per part, the grasp (about the centre of mass) its kitting turn was chosen for.
+    kitted: Vec<Option<Isometry3<f64>>>,
     /// The skills to run, arms chosen by reach ([`RapierBackend::for_sequence`]).
     sequence: SkillSequence,
     /// Where `sequence` differs from the interpretation.
@@ -194,6 +196,7 @@ impl<'a> RapierBackend<'a> {
             partner: partners::Partners::default(),
             hypothesis: partners::Hypothesis::default(),
             crowded: Vec::new(),
+            kitted: Vec::new(),
             sequence,
             reassigned: Vec::new(),
         }

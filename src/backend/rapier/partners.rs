@@ -4,12 +4,21 @@
 
 use std::cell::Cell;
 
+use nalgebra::{Isometry3, Translation3};
+
 use super::grasps::closed_width;
+use super::skills::planner_shape;
 use super::RapierBackend;
+use crate::backend::motion::Obstacle;
 use crate::interpret::{SkillKind, SkillSequence};
 use crate::kinematics::poses::{self, PartFrames};
 use crate::kinematics::Joints;
 use crate::model::Assembly;
+
+/// How close a part going onto a part held in the air may pass the holding hand, metres.
+const PATH_MARGIN: f64 = 0.002;
+/// Spacing of the hand poses checked along that way, metres.
+const PATH_STEP: f64 = 0.002;
 
 /// What collision checks assume instead of the cell as it is: one arm at another posture (the
 /// look-ahead's holding arm where it will hold), and one arm having let go of what it holds (its
@@ -31,6 +40,9 @@ pub(super) struct Partners {
     /// Per part, whether the other arm inserts a part onto it while it is held in the air (a
     /// subassembly built between the arms, e.g. the perfume's spring on its straw).
     pub in_air: Vec<bool>,
+    /// Per part, the part it is first inserted onto if the other arm holds that one in the air
+    /// then: the insertion happens where that arm holds it, not at the final pose.
+    pub onto_in_air: Vec<Option<usize>>,
 }
 
 /// The [`Partners`] of `seq`.
@@ -38,6 +50,8 @@ pub(super) fn partners(asm: &Assembly, seq: &SkillSequence) -> Partners {
     let index = |name: Option<&str>| name.and_then(|n| asm.parts.iter().position(|p| p.name == n));
     let mut out = vec![None; asm.parts.len()];
     let mut in_air = vec![false; asm.parts.len()];
+    let mut onto_in_air = vec![None; asm.parts.len()];
+    let mut inserted = vec![false; asm.parts.len()];
     // Per arm: the part it holds and whether that part is inserted yet.
     let mut holding: Vec<Option<(usize, bool)>> = vec![None; seq.cell.arms.len()];
     for s in &seq.skills {
@@ -59,7 +73,11 @@ pub(super) fn partners(asm: &Assembly, seq: &SkillSequence) -> Partners {
                         out[onto].get_or_insert((arm, k));
                     }
                     in_air[onto] |= held_by(false);
+                    if !inserted[k] && held_by(false) {
+                        onto_in_air[k] = Some(onto);
+                    }
                 }
+                inserted[k] = true;
                 if holding[arm].is_some_and(|(h, _)| h == k) {
                     holding[arm] = if s.kind == SkillKind::Screw {
                         None // the screw skill lets go of its screw
@@ -71,16 +89,21 @@ pub(super) fn partners(asm: &Assembly, seq: &SkillSequence) -> Partners {
             _ => {}
         }
     }
-    Partners { held: out, in_air }
+    Partners {
+        held: out,
+        in_air,
+        onto_in_air,
+    }
 }
 
 impl RapierBackend<'_> {
     /// Whether arm `arm` holding `k` with `f` at its goal pose leaves the other arm a way to put
     /// its part on `k` ([`partners`]): some grasp of that part reaches its goal and pre-contact
-    /// poses with `arm` standing where it holds `k`. True where no other arm comes.
+    /// poses with `arm` standing where it holds `k`; held in the air, whether it leaves the
+    /// parts put on it their way in ([`Self::leaves_path`]). True where no other arm comes.
     pub(super) fn leaves_room(&self, arm: usize, k: usize, f: &PartFrames) -> bool {
         let Some(&Some((other, part))) = self.partner.held.get(k) else {
-            return true;
+            return self.leaves_path(arm, k, f);
         };
         let tcp = self.options.gripper.tcp;
         let e = poses::grasp_target(&self.goal_pose(k), f);
@@ -101,6 +124,80 @@ impl RapierBackend<'_> {
             .any(|g| self.fits_alone(other, part, &frames.with_grasp(g)));
         self.hypothesis.posture.set(None);
         room
+    }
+
+    /// The hand that will hold `parent` in the air for the other arm's insertions: the arm,
+    /// its flange at the standby pose, and the pads' closed width. Taken from the hand as it
+    /// holds `parent` now, else from the grasp its kitting turn was chosen for.
+    pub(super) fn holder_hand(&self, parent: usize) -> Option<(usize, Isometry3<f64>, f64)> {
+        if let Some(w) = &self.world {
+            if let Some(arm) = (0..self.arms.len()).find(|&a| w.held(a) == Some(parent)) {
+                let in_hand = self.flange_measured(arm).inverse() * w.pose(parent)?;
+                let width = w.opening(arm).unwrap_or(0.0);
+                return Some((
+                    arm,
+                    self.standby_pose(arm, parent) * in_hand.inverse(),
+                    width,
+                ));
+            }
+        }
+        let arm = self.pickers.get(parent).copied().flatten()?;
+        let frames = PartFrames::new(&self.asm.parts[parent], &self.analysis.parts[parent]);
+        let f = match self.kitted.get(parent).copied().flatten() {
+            Some(g) => frames.with_grasp(g),
+            None => frames,
+        };
+        let tcp = self.options.gripper.tcp;
+        let at = poses::grasp_target(&self.standby_pose(arm, parent), &f);
+        Some((arm, poses::flange_target(&at, tcp), closed_width(&f)))
+    }
+
+    /// Why part `k`, put onto a part held in the air, cannot get there past the hand holding
+    /// that part (`hand`: arm, flange, closed width; else [`Self::holder_hand`]): the part's
+    /// way in (pre-contact pose to its place) must keep clear of that hand's palm and pads.
+    /// Checked as the hand swept the other way past the part at its place (the same relative
+    /// motion). `None` where it is clear or `k` goes onto nothing held in the air.
+    pub(super) fn holder_in_the_path(
+        &self,
+        k: usize,
+        hand: Option<(usize, Isometry3<f64>, f64)>,
+    ) -> Option<String> {
+        let parent = self.partner.onto_in_air.get(k).copied().flatten()?;
+        let (holder, flange, width) = hand.or_else(|| self.holder_hand(parent))?;
+        let goal = self.insertion_goal(k);
+        let distant = self.insertion_distant(k)?;
+        let (local, shape) = planner_shape(&self.asm.parts[k])?;
+        let mut world = self.collision_scene(holder, Some(width)).world;
+        world.obstacles = vec![Obstacle {
+            label: self.asm.parts[k].name.clone(),
+            pose: goal * local,
+            shape,
+        }];
+        // A straight, slow insertion: closer than the planner's margin is still clear.
+        world.margin = PATH_MARGIN;
+        let back = goal.translation.vector - distant.translation.vector;
+        let from = Translation3::from(back) * flange;
+        let hit = world
+            .hand_sweep(holder, &from, &flange, &[], PATH_STEP)
+            .err()?;
+        Some(format!(
+            "on its way onto {} held in the air: the {} hand holding it is in the way ({})",
+            self.asm.parts[parent].name, self.arms[holder].name, hit
+        ))
+    }
+
+    /// Whether arm `arm` holding `k` with `f` in the air leaves every part the other arm puts
+    /// on it there its way in ([`Self::holder_in_the_path`]). True where none comes.
+    fn leaves_path(&self, arm: usize, k: usize, f: &PartFrames) -> bool {
+        if !self.partner.in_air.get(k).copied().unwrap_or(false) {
+            return true;
+        }
+        let tcp = self.options.gripper.tcp;
+        let at = poses::grasp_target(&self.standby_pose(arm, k), f);
+        let hand = Some((arm, poses::flange_target(&at, tcp), closed_width(f)));
+        (0..self.asm.parts.len())
+            .filter(|&j| self.partner.onto_in_air[j] == Some(k))
+            .all(|j| self.holder_in_the_path(j, hand).is_none())
     }
 
     /// The arm other than `arm` holding a part in place (inserted), and that part, if `check`
@@ -160,5 +257,8 @@ mod tests {
         let straw = index(&asm, "Straw:1");
         assert!(p.in_air[straw]);
         assert_eq!(p.held[straw], None);
+        let spring = index(&asm, "Spring:1");
+        assert_eq!(p.onto_in_air[spring], Some(straw));
+        assert_eq!(p.onto_in_air[straw], None);
     }
 }

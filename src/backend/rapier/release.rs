@@ -113,8 +113,19 @@ impl RapierBackend<'_> {
         let others: Vec<_> = self.arms.iter().map(|a| a.q).collect();
         let clear = |d: f64| {
             let back = from * Translation3::new(0.0, 0.0, -d);
-            let end = self.ik_tracking(arm, &back, &q).ok()?;
+            let end = match self.ik_tracking(arm, &back, &q) {
+                Ok(end) => end,
+                Err(e) => {
+                    if super::tracing() {
+                        eprintln!("back off {d} m: {e}");
+                    }
+                    return None;
+                }
+            };
             let free = scene.world.check(arm, &end, &others, &scene.held, &[]);
+            if let (Err(hit), true) = (&free, super::tracing()) {
+                eprintln!("back off {d} m: {hit}");
+            }
             free.is_ok().then_some(back)
         };
         let Some(back) = [0.06, 0.04, 0.02].into_iter().find_map(clear) else {
@@ -128,12 +139,14 @@ impl RapierBackend<'_> {
 
     /// Takes held part `k` off the assembly: out of its parent the way it went in (clear of
     /// the bounding boxes), then over the place it was kitted and down onto the table, turned as
-    /// it is in the hand. It is no longer inserted, linked or placed.
+    /// it is in the hand (a part never put in: as it was kitted). It is no longer inserted,
+    /// linked or placed.
     fn put_back(&mut self, arm: usize, k: usize) -> Result<(), Failure> {
         if let Some((_, joint)) = self.links.remove(&k) {
             self.world()?.detach(joint);
         }
-        if let Some(&(_, parent)) = self.inserted.iter().find(|(c, _)| *c == k) {
+        let inserted = self.inserted.iter().find(|(c, _)| *c == k).copied();
+        if let Some((_, parent)) = inserted {
             // Out the way it went in: the relation of the snapshot it was placed for.
             let placed_for = self.snapshot_of(k);
             let now = std::mem::replace(&mut self.snapshot, placed_for);
@@ -156,9 +169,16 @@ impl RapierBackend<'_> {
             .get(k)
             .ok_or_else(|| Failure::Invalid(format!("{name} has no kitting pose")))?;
         let in_hand = self.flange_measured(arm).inverse() * seen;
+        // Taken off the assembly: turned as it is in the hand. Never put in (left out while
+        // held): as it was kitted, which the hand reached when it took it.
+        let turn = if inserted.is_some() {
+            seen.rotation
+        } else {
+            slot.rotation
+        };
         let rest = self
             .cell
-            .put_back(&self.asm.parts[k], &slot, &seen.rotation, SET_DOWN);
+            .put_back(&self.asm.parts[k], &slot, &turn, SET_DOWN);
         let above = Translation3::new(0.0, 0.0, ABOVE) * rest;
         self.move_to(arm, &(above * in_hand.inverse()))?;
         self.move_straight(arm, &(rest * in_hand.inverse()), SLOW)

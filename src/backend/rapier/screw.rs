@@ -10,7 +10,7 @@ use super::drive::{joint_step, FLIP};
 use super::skills::SLOW;
 use super::RapierBackend;
 use crate::backend::Failure;
-use crate::kinematics::Ur;
+use crate::kinematics::{Joints, Ur};
 
 /// Screw turns are cut into this many steps per turn.
 const TURN_STEPS: usize = 24;
@@ -116,27 +116,30 @@ impl RapierBackend<'_> {
                 p.x, p.y, p.z
             );
         }
-        let mut q = self.ik_free(arm, flange, &[])?;
-        // How far the last joint turns over the whole turn: exactly one turn where the part is
-        // held along the axis, else roughly, from a tenth of a radian.
-        let need = match coaxial(flange, point, axis, self.options.gripper.tcp) {
-            Some(sign) => Some(sign * TAU),
-            None => {
-                let a_little = Self::screwed(flange, point, axis, 0.1, 0.0);
-                let t = self.ik_tracking(arm, &a_little, &q).ok();
-                t.map(|t| (t[5] - q[5]) * TAU / 0.1)
+        let tcp = self.options.gripper.tcp;
+        // The wrist turned so that the whole turn stays within the last joint's limits.
+        let fit = |b: &Self, mut q: Joints| {
+            // How far the last joint turns over the whole turn: exactly one turn where the part
+            // is held along the axis, else roughly, from a tenth of a radian.
+            let need = match coaxial(flange, point, axis, tcp) {
+                Some(sign) => Some(sign * TAU),
+                None => {
+                    let a_little = Self::screwed(flange, point, axis, 0.1, 0.0);
+                    let t = b.ik_tracking(arm, &a_little, &q).ok();
+                    t.map(|t| (t[5] - q[5]) * TAU / 0.1)
+                }
+            };
+            if let Some(need) = need {
+                let limits = Ur::UR5.limits;
+                let inside = |v: f64| v >= limits.lower[5] && v <= limits.upper[5];
+                let fits = |v: &f64| inside(*v) && inside(v + need);
+                if let Some(v) = [q[5], q[5] - TAU, q[5] + TAU].into_iter().find(fits) {
+                    q[5] = v;
+                }
             }
+            q
         };
-        if let Some(need) = need {
-            let limits = Ur::UR5.limits;
-            let inside = |v: f64| v >= limits.lower[5] && v <= limits.upper[5];
-            let fits = |v: &f64| inside(*v) && inside(v + need);
-            if let Some(v) = [q[5], q[5] - TAU, q[5] + TAU].into_iter().find(fits) {
-                q[5] = v;
-            }
-        }
-        let start = self.arms[arm].q;
-        let path = self.plan_path(arm, &start, &q, None)?;
+        let path = self.plan_to(arm, flange, None, fit)?;
         self.follow(arm, &path, 1.0)
     }
 

@@ -29,8 +29,6 @@ pub(super) const RELEASE_CLEARANCE: f64 = 0.03;
 /// How far the open pads stand off each side of the part they close on, metres: more than the
 /// kitting and grasp noise, less than the gap to the neighbours in the tray.
 pub(super) const GRASP_CLEARANCE: f64 = 0.012;
-/// Height of the standby pose above the build point, metres.
-const STANDBY_HEIGHT: f64 = 0.25;
 
 /// What a collision query needs for one arm's move.
 pub(super) struct CollisionScene {
@@ -299,7 +297,7 @@ impl RapierBackend<'_> {
                 -pose.translation.z
             )));
         }
-        let mut frames = self.choose_grasp(arm, k, &pose);
+        let mut frames = self.choose_grasp(arm, k, &pose)?;
         let noise = self.options.grasp_noise;
         if noise > 0.0 {
             let (dx, dy) = (
@@ -424,17 +422,7 @@ impl RapierBackend<'_> {
         let Some(seen) = self.world()?.pose(k) else {
             return Ok(());
         };
-        let build = self.cell.assembly_location.translation.vector;
-        let base = self.arms[arm].base.translation.vector;
-        let side = if self.partner.in_air.get(k).copied().unwrap_or(false) {
-            Vector3::zeros()
-        } else {
-            Vector3::new(base.x - build.x, 0.0, 0.0).normalize() * 0.12
-        };
-        let rotation = self.cell.assembly_location.rotation * self.asm.parts[k].pose.rotation;
-        let com = self.asm.parts[k].center_of_mass.coords;
-        let at = build + side + Vector3::new(0.0, 0.0, STANDBY_HEIGHT) - rotation * com;
-        let target = Isometry3::from_parts(Translation3::from(at), rotation);
+        let target = self.standby_pose(arm, k);
         let in_hand = self.flange_measured(arm).inverse() * seen;
         let flange = target * in_hand.inverse();
         match self.move_to(arm, &flange) {

@@ -6,6 +6,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
+use crate::backend::physics::GripperSpec;
 use crate::model::Shape;
 /// The shape's symmetries (part frame): turns about its centre that map it onto itself.
 pub(super) fn symmetries(shape: Option<&Shape>) -> Vec<Isometry3<f64>> {
@@ -83,6 +84,91 @@ pub(super) const END_SHALLOW: [f64; 2] = [0.003, 0.002];
 /// can wait standing in its tray and be taken along its axis.
 pub(super) fn stands_on_end(radius: f64, height: f64) -> bool {
     radius < height && height <= 5.0 * radius && height <= 0.03
+}
+
+/// Whether a part turned by `turn` (world from part frame, the frame's orientation only) rests
+/// steadily on the table: a box on any face; a cylinder flat on an end face, or lying on its
+/// side if it is no disc (at least a diameter long: a disc stood on its rim rolls away, as the
+/// BDU's gear did off the table); a mesh as the document lays it out (not judged).
+pub(super) fn rests_steadily(shape: Option<&Shape>, turn: &UnitQuaternion<f64>) -> bool {
+    match shape {
+        Some(Shape::Cylinder {
+            radius,
+            height,
+            pose,
+        }) => {
+            let axis = (turn * pose.rotation * Vector3::z()).z.abs();
+            let tilt = 5f64.to_radians();
+            axis >= tilt.cos() || (axis <= tilt.sin() && *height >= 2.0 * radius)
+        }
+        _ => true,
+    }
+}
+
+/// The least the pads must hold of a part, across and along the approach, metres: a 1 mm
+/// washer taken by its rim gives them 0.5 mm and tilts in the hand (the inner clutch's plate
+/// washer came out 1.5° off, its place 1°).
+pub const MIN_HOLD: f64 = 0.001;
+
+/// How much of a part the pads hold with the flange at `flange` (in the part frame): the
+/// smaller extent of the contact patch on the pads' faces (width `pad[1]` across the approach,
+/// length `pad[2]` along it, tips at the tool centre point), metres. A cylinder held by its
+/// side touches along a line (the patch's length across the approach counts); by its rim or its
+/// end faces, a patch. `None` where the shape is not judged (a mesh, a part held askew).
+pub(super) fn pads_hold(
+    shape: Option<&Shape>,
+    flange: &Isometry3<f64>,
+    spec: &GripperSpec,
+) -> Option<f64> {
+    let (half_width, tcp, length) = (spec.pad[1] / 2.0, spec.tcp, spec.pad[2]);
+    // The overlap of [c - h, c + h] with the pads across (y) and along (z) the approach.
+    let across = |c: f64, h: f64| (c + h).min(half_width) - (c - h).max(-half_width);
+    let along = |c: f64, h: f64| (c + h).min(tcp) - (c - h).max(tcp - length);
+    let aligned = |v: &Vector3<f64>| v.abs().max() >= 10f64.to_radians().cos();
+    match shape? {
+        Shape::Cylinder {
+            radius,
+            height,
+            pose,
+        } => {
+            let local = flange.inverse() * pose;
+            let (c, u) = (local.translation.vector, local.rotation * Vector3::z());
+            if !aligned(&u) {
+                return None;
+            }
+            let (r, h) = (*radius, height / 2.0);
+            Some(if u.z.abs() > 0.5 {
+                along(c.z, h) // by the rim: a line along the approach
+            } else if u.y.abs() > 0.5 {
+                // By the side, the axis across the pads: a line there, if the pads reach it.
+                let reached = c.z <= tcp + 1e-6 && c.z >= tcp - length;
+                if reached {
+                    across(c.y, h)
+                } else {
+                    0.0
+                }
+            } else {
+                along(c.z, r).min(across(c.y, r)) // by the end faces
+            })
+        }
+        Shape::Box { size, pose } => {
+            let local = flange.inverse() * pose;
+            let m = local.rotation.to_rotation_matrix();
+            let c = local.translation.vector;
+            let half = size / 2.0;
+            // Each box axis must lie along a flange axis; its half extent along flange y and z.
+            let mut extent = Vector3::zeros();
+            for i in 0..3 {
+                let axis = m.matrix().column(i).into_owned();
+                if !aligned(&axis) {
+                    return None;
+                }
+                extent += axis.abs() * half[i];
+            }
+            Some(across(c.y, extent.y).min(along(c.z, extent.z)))
+        }
+        _ => None,
+    }
 }
 
 /// Grasps synthesised along the axis of a cylinder (axis along Z of `centre`, in the part
