@@ -67,11 +67,13 @@ fn main() {
             let done = r.complete && r.assembled;
             complete += usize::from(done);
             println!(
-                "seed {seed:2}: {} ({} of {} skills ok, {} retries){}",
+                "seed {seed:2}: {} ({} of {} skills ok, {} not done, {} retries, {} parts within tolerance){}",
                 if done { "complete" } else { "incomplete" },
                 r.skills.iter().filter(|s| s.outcome == "ok").count(),
                 r.skills.len(),
+                r.not_done.len(),
                 r.retries,
+                r.parts_within_tolerance,
                 r.stop
                     .map(|s| format!(": {}", s.lines().next().unwrap_or("")))
                     .unwrap_or_default()
@@ -107,7 +109,11 @@ fn main() {
             r.stepping_real_time_factor,
             r.skills.iter().filter(|s| s.outcome == "ok").count(),
             r.skills.len(),
-            if r.complete { "" } else { ", stopped early" }
+            match (&r.stop, r.not_done.len()) {
+                (Some(_), _) => ", stopped early".to_string(),
+                (None, 0) => String::new(),
+                (None, n) => format!(", {n} skills not done (parts left out)"),
+            }
         );
     }
 }

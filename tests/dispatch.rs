@@ -362,3 +362,59 @@ fn a_part_that_cannot_be_taken_is_left_out_and_the_rest_goes_on() {
         );
     }
 }
+
+#[test]
+fn a_part_held_for_a_part_left_out_is_put_back_and_left_out_too() {
+    let (kb, g) = switch();
+    // The pin is taken first; then the baton it goes onto cannot be: the pin goes back on the
+    // table (a removal Release, logged under the insertion's number) and is left out.
+    let seq = sequence(vec![
+        skill(1, SkillKind::Grasp, 1, Some("Pin:1"), None),
+        skill(2, SkillKind::Grasp, 0, Some("Baton:1"), None),
+        skill(3, SkillKind::Insert, 0, Some("Baton:1"), Some("Case:1")),
+        skill(4, SkillKind::Insert, 1, Some("Pin:1"), Some("Baton:1")),
+        skill(5, SkillKind::Release, 1, Some("Pin:1"), None),
+        skill(6, SkillKind::Release, 0, Some("Baton:1"), None),
+    ]);
+    flexasm::interpret::write(&kb, &g, &seq).unwrap();
+    let mut commands = Vec::new();
+    let mut backend: Hooked<_> = Hooked(
+        SymbolicBackend::new(),
+        |c: &Command, b: &mut SymbolicBackend| {
+            commands.push((c.index, c.kind, c.removal));
+            if c.kind == SkillKind::Grasp && c.part.as_deref() == Some("Baton:1") {
+                return Err(Failure::Unreachable("Baton:1 is out of reach".into()));
+            }
+            b.execute(c)
+        },
+    );
+    let report = dispatch(&kb, &g, &seq, &mut backend).unwrap();
+    drop(backend);
+    assert!(report.stop.is_none(), "{:?}", report.stop);
+    assert_eq!(
+        commands,
+        vec![
+            (1, SkillKind::Grasp, false),
+            (2, SkillKind::Grasp, false),
+            (4, SkillKind::Release, true),
+        ]
+    );
+    let pin = report.left_out.iter().find(|l| l.part == "Pin:1").unwrap();
+    assert_eq!(
+        (pin.at, pin.why.as_str()),
+        (4, "it goes onto Baton:1, which was left out")
+    );
+    let outcomes: Vec<(usize, &str)> = (report.records.iter())
+        .map(|r| (r.index, r.outcome.as_str()))
+        .collect();
+    assert_eq!(outcomes[2].0, 3);
+    assert_eq!(outcomes[3], (4, "ok"), "the put-back: {outcomes:?}");
+    assert_eq!(
+        outcomes[4],
+        (
+            4,
+            "not done: Pin:1 left out at skill 4: it goes onto Baton:1, which was left out"
+        )
+    );
+    assert_eq!(outcomes.len(), 7, "{outcomes:?}");
+}

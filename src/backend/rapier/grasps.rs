@@ -339,8 +339,8 @@ impl RapierBackend<'_> {
     /// now, the most natural one that also puts the part in place ([`Self::fits_alone`]; with
     /// the other arm gone home if it is in the way), preferring those that leave the other arm
     /// room. An error where none puts it in place: the part is not taken (the dispatcher leaves
-    /// it out and says why). Where none is even reachable now, the preferred grasp (the Grasp
-    /// then fails saying why). A part in place is taken from any side the hand reaches.
+    /// it out and says why), as where none is even reachable now. A part in place is taken from
+    /// any side the hand reaches.
     pub(super) fn choose_grasp(
         &self,
         arm: usize,
@@ -352,6 +352,7 @@ impl RapierBackend<'_> {
         let tcp = self.options.gripper.tcp;
         let final_pose = self.insertion_goal(k);
         let all = self.grasp_candidates(k);
+        let tried = all.len();
         if all.is_empty() {
             return Err(Failure::Unreachable(format!(
                 "no grasp gives the pads {:.0} mm of {} to hold steadily (its shape is too thin where they close on it)",
@@ -449,8 +450,11 @@ impl RapierBackend<'_> {
         });
         match (chosen, candidates.first()) {
             (Some(f), _) => Ok(f),
-            // None even reachable where it lies: the Grasp says why with the preferred grasp.
-            (None, None) => Ok(frames),
+            // None even reachable where it lies.
+            (None, None) => Err(Failure::Unreachable(format!(
+                "no grasp of {} ({} tried) reaches it where it lies from above, collision-free",
+                p.name, tried
+            ))),
             (None, Some(f)) => Err(Failure::Unreachable(format!(
                 "no grasp of {} lets the {} arm put it in place ({} grasps reach it where it lies; the first: {})",
                 p.name,

@@ -251,6 +251,77 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_pads_hold_a_rim_by_its_height_and_a_side_by_its_length() {
+        let spec = GripperSpec::default();
+        let disc = |height: f64| Shape::Cylinder {
+            radius: 0.03,
+            height,
+            pose: Isometry3::identity(),
+        };
+        // From above (flange Z down the cylinder's axis), the tool centre point at its middle:
+        // the pads' tips reach half its height down the rim.
+        // A flange turned by `r` whose tool centre point is at the part frame's origin.
+        let flange = |r: UnitQuaternion<f64>| {
+            Isometry3::from_parts(Translation3::identity(), r)
+                * Translation3::new(0.0, 0.0, -spec.tcp)
+        };
+        let above = flange(UnitQuaternion::from_axis_angle(&Vector3::x_axis(), PI));
+        let held = |h: f64| pads_hold(Some(&disc(h)), &above, &spec).unwrap();
+        assert!((held(0.001) - 0.0005).abs() < 1e-9, "a 1 mm washer: 0.5 mm");
+        assert!(
+            (held(0.003) - 0.0015).abs() < 1e-9,
+            "a 3 mm ring plate: 1.5 mm"
+        );
+        assert!(held(0.001) < MIN_HOLD && held(0.003) >= MIN_HOLD);
+        // From the side, the axis across the pads (flange Y): held along the part's length,
+        // at most the pads' 20 mm width.
+        let side = flange(UnitQuaternion::from_axis_angle(
+            &Vector3::x_axis(),
+            FRAC_PI_2,
+        ));
+        let pin = Shape::Cylinder {
+            radius: 0.001,
+            height: 0.02,
+            pose: Isometry3::identity(),
+        };
+        let along = pads_hold(Some(&pin), &side, &spec).unwrap();
+        assert!((along - 0.02).abs() < 1e-9, "{along}");
+        // A 4 mm plate standing on edge, taken from above by its 50 mm faces' ends: the patch
+        // is 4 mm across the approach (its thickness) and 30 mm along it (the pads' length).
+        let plate = Shape::Box {
+            size: Vector3::new(0.05, 0.004, 0.1),
+            pose: Isometry3::identity(),
+        };
+        let h = pads_hold(Some(&plate), &above, &spec).unwrap();
+        assert!((h - 0.004).abs() < 1e-9, "{h}");
+    }
+
+    #[test]
+    fn a_disc_is_not_stood_on_its_rim_but_a_pin_may_lie() {
+        let cylinder = |radius: f64, height: f64| Shape::Cylinder {
+            radius,
+            height,
+            pose: Isometry3::identity(),
+        };
+        let flat = UnitQuaternion::identity();
+        let lying = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), FRAC_PI_2);
+        let tilted = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 0.5);
+        let gear = cylinder(0.015, 0.007);
+        assert!(rests_steadily(Some(&gear), &flat));
+        assert!(!rests_steadily(Some(&gear), &lying));
+        assert!(!rests_steadily(Some(&gear), &tilted));
+        assert!(rests_steadily(Some(&cylinder(0.001, 0.02)), &lying));
+        let block = Shape::Box {
+            size: Vector3::new(0.02, 0.02, 0.04),
+            pose: Isometry3::identity(),
+        };
+        assert!(
+            rests_steadily(Some(&block), &tilted),
+            "boxes are not judged"
+        );
+    }
+
+    #[test]
     fn side_grasps_come_radially_and_close_across_the_diameter() {
         // A cylinder of radius 5 mm and length 60 mm along Z, its centre 10 mm up.
         let centre = Isometry3::translation(0.0, 0.0, 0.01);
