@@ -115,18 +115,24 @@ fn parts_no_grasp_can_put_in_place_are_left_out_with_the_reason_and_the_rest_goe
         3,
         "{outcomes:?}"
     );
-    // The perfume's spring goes onto the straw held in the air, over the end the right hand
-    // holds it by: no grasp of the spring gets it there.
-    let (report, _, _) = run("thesis/perfume.json", 1, RapierOptions::default());
-    let spring = &report.left_out[0];
-    assert_eq!(spring.part, "Spring:1");
-    assert!(spring.why.contains("held in the air"), "{}", spring.why);
-    assert!(spring.why.contains("right hand holding it is in the way"));
     // The inner clutch's 1 mm plate washer gives the pads too little to hold.
     let (report, _, _) = run("thesis/clutch_inner.json", 1, RapierOptions::default());
     let washer = &report.left_out[0];
     assert_eq!(washer.part, "Plate Washer:1");
     assert!(washer.why.contains("to hold steadily"), "{}", washer.why);
+}
+
+#[test]
+fn the_perfume_spring_goes_onto_the_straw_held_in_the_air_by_its_end() {
+    // The spring slides onto the straw's end from below; the right hand, holding the straw by
+    // only its last 3 mm, leaves it the way (judged where the straw is held, past that hand).
+    let (report, outcomes, _) = run("thesis/perfume.json", 3, RapierOptions::default());
+    assert!(report.stop.is_none(), "{:?}", report.stop);
+    assert!(report.left_out.is_empty(), "{:?}", report.left_out);
+    assert_eq!(outcomes, ["ok", "ok", "ok"]);
+    // Against the straw as it is held (metres and radians).
+    let (m, rad) = report.records[2].pose_error.unwrap();
+    assert!(m < 1e-3 && rad.to_degrees() < 1.0, "{m} m, {rad} rad");
 }
 
 #[test]

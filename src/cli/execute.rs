@@ -197,6 +197,9 @@ pub fn render(r: &ExecutionReport) -> String {
     for s in &r.not_done {
         out.push_str(&format!("{s}\n"));
     }
+    for s in &r.left_out {
+        out.push_str(&format!("left out: {s}\n"));
+    }
     for s in &r.skipped {
         out.push_str(&format!("skipped: {s}\n"));
     }

@@ -193,7 +193,8 @@ fn put_back(insertion: &Skill) -> Option<Skill> {
 /// that arm let go first, once ([`let_go_first`]); a part the backend cannot take (its Grasp
 /// fails, nothing held) is left out: its later skills are recorded as [`NOT_DONE`] and the rest
 /// of the plan goes on (a later skill that needed it fails its precondition and stops the run),
-/// and so is a part to go onto it (one already held is put back on the table first);
+/// and so is a part to go onto it (one already held is put back on the table first), and a
+/// part that does not stay where a Release lets go of it;
 /// any other failure stops the run.
 pub fn dispatch(
     kb: &KnowledgeBase,
@@ -362,7 +363,30 @@ pub fn dispatch(
             .into_iter()
             .flatten()
             .collect();
-        if let Some(mismatch) = compare(&world.predicted(kb, &about)?, &observed) {
+        let predicted = world.predicted(kb, &about)?;
+        if let Some(mismatch) = compare(&predicted, &observed) {
+            // A part let go of that did not stay (nothing secures it yet, as the plan lets go
+            // before its screw): left out, said why, and the rest goes on.
+            if let (SkillKind::Release, false, Some(part)) =
+                (skill.kind, skill.removal, skill.moved())
+            {
+                let attached =
+                    |pairs: &BTreeSet<(String, String)>| pairs.iter().any(|(a, _)| a == part);
+                let strayed = (predicted.placed.contains(part) && !observed.placed.contains(part))
+                    || (attached(&predicted.attached) && !attached(&observed.attached));
+                if strayed {
+                    world.lost(kb, skill)?;
+                    left_out.push(LeftOut {
+                        part: part.to_string(),
+                        at: skill.index,
+                        why: format!(
+                            "it did not stay where it was let go, nothing securing it yet (the {} backend reports {mismatch})",
+                            backend.name()
+                        ),
+                    });
+                    continue;
+                }
+            }
             stop = Some(stopped(format!(
                 "the {} backend reports {mismatch}",
                 backend.name()

@@ -20,6 +20,7 @@ const PARTS: &str = include_str!("../../queries/dispatch/parts.rq");
 const DELIVERED: &str = include_str!("../../queries/dispatch/delivered.rq");
 const SECURED: &str = include_str!("../../queries/rules/secured.rq");
 const PLACED: &str = include_str!("../../queries/rules/placed.rq");
+const LOST: &str = include_str!("../../queries/skills/lost.effect.ru");
 
 /// The precondition (ASK) and effect (UPDATE) of a skill.
 fn skill_files(skill: &Skill) -> (&'static str, &'static str, &'static str) {
@@ -227,6 +228,19 @@ impl World {
             .into_iter()
             .collect();
         self.derive(kb, &moved)
+    }
+
+    /// Records that the part Release `skill` let go of did not stay there
+    /// (`queries/skills/lost.effect.ru`): no longer in place or attached.
+    pub fn lost(&self, kb: &KnowledgeBase, skill: &Skill) -> Result<()> {
+        let u = bind(LOST, &self.terms(skill)?);
+        SparqlEvaluator::new()
+            .parse_update(&u)
+            .map_err(|e| Error::Sparql(format!("queries/skills/lost.effect.ru: {e}")))?
+            .on_store(kb.store())
+            .execute()
+            .map_err(|e| Error::Sparql(format!("queries/skills/lost.effect.ru: {e}")))?;
+        Ok(())
     }
 
     /// Re-runs the rules for the parts a skill changed: `queries/rules/placed.rq` from them

@@ -437,17 +437,7 @@ impl RapierBackend<'_> {
         };
         // None fits with the other arm where it is: with it gone home, having let go of what it
         // holds in place (the dispatcher has it let go first when it is in the way).
-        let chosen = best(self).or_else(|| {
-            let other = (0..self.arms.len()).find(|&a| a != arm)?;
-            self.hypothesis
-                .posture
-                .set(Some((other, self.arms[other].home)));
-            self.hypothesis.let_go.set(Some(other));
-            let f = best(self);
-            self.hypothesis.posture.set(None);
-            self.hypothesis.let_go.set(None);
-            f
-        });
+        let chosen = best(self).or_else(|| self.with_other_arm_gone(arm, best));
         match (chosen, candidates.first()) {
             (Some(f), _) => Ok(f),
             // None even reachable where it lies.
@@ -455,13 +445,18 @@ impl RapierBackend<'_> {
                 "no grasp of {} ({} tried) reaches it where it lies from above, collision-free",
                 p.name, tried
             ))),
-            (None, Some(f)) => Err(Failure::Unreachable(format!(
-                "no grasp of {} lets the {} arm put it in place ({} grasps reach it where it lies; the first: {})",
-                p.name,
-                self.arms[arm].name,
-                candidates.len(),
-                self.misfit(arm, k, f).map_or_else(String::new, |m| m.why)
-            ))),
+            (None, Some(f)) => {
+                // Why the first fails with the other arm gone: what no letting go mends.
+                let why = self.with_other_arm_gone(arm, |b| {
+                    b.misfit(arm, k, f).map_or_else(String::new, |m| m.why)
+                });
+                Err(Failure::Unreachable(format!(
+                    "no grasp of {} lets the {} arm put it in place ({} grasps reach it where it lies; the first: {why})",
+                    p.name,
+                    self.arms[arm].name,
+                    candidates.len(),
+                )))
+            }
         }
     }
 }

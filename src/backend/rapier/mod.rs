@@ -146,6 +146,9 @@ pub struct RapierBackend<'a> {
     crowded: Vec<String>,
     /// Per part, the grasp (about the centre of mass) its kitting turn was chosen for.
     kitted: Vec<Option<Isometry3<f64>>>,
+    /// Parts a Release let go of that did not stay on their parent (not mated with it any
+    /// more): no seat for what goes through them.
+    strayed: BTreeSet<usize>,
     /// The skills to run, arms chosen by reach ([`RapierBackend::for_sequence`]).
     sequence: SkillSequence,
     /// Where `sequence` differs from the interpretation.
@@ -197,6 +200,7 @@ impl<'a> RapierBackend<'a> {
             hypothesis: partners::Hypothesis::default(),
             crowded: Vec::new(),
             kitted: Vec::new(),
+            strayed: BTreeSet::new(),
             sequence,
             reassigned: Vec::new(),
         }
@@ -333,6 +337,9 @@ impl<'a> RapierBackend<'a> {
                 )),
             skipped: listed("skipped"),
             not_done,
+            left_out: (run.left_out.iter())
+                .map(|l| format!("{} at skill {}: {}", l.part, l.at, l.why))
+                .collect(),
             skills: self.outcomes.clone(),
             parts_within_tolerance: parts.iter().filter(|p| p.within_tolerance).count(),
             parts,
@@ -457,7 +464,7 @@ impl<'a> RapierBackend<'a> {
     }
 
     /// Whether `child` sits at its assembled pose relative to `parent`.
-    fn mated(&self, child: usize, parent: usize) -> bool {
+    pub(super) fn mated(&self, child: usize, parent: usize) -> bool {
         let Some(w) = &self.world else { return false };
         let (Some(pp), Some(pc)) = (w.pose(parent), w.pose(child)) else {
             return false;

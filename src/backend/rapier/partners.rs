@@ -209,18 +209,38 @@ impl RapierBackend<'_> {
         check: impl Fn(&Self) -> bool,
     ) -> Option<(usize, usize)> {
         let w = self.world.as_ref()?;
+        // Holding a part in place, or the parent of what `arm` holds (a subassembly both hold).
+        let mine = w.held(arm);
         let (holder, held) = (0..self.arms.len()).filter(|&h| h != arm).find_map(|h| {
             let k = w.held(h)?;
-            self.inserted.iter().any(|(c, _)| *c == k).then_some((h, k))
+            let onto_mine = |&(c, p): &(usize, usize)| p == k && Some(c) == mine;
+            (self.inserted.iter().any(|(c, _)| *c == k) || self.inserted.iter().any(onto_mine))
+                .then_some((h, k))
         })?;
+        let free = self.with_arm_gone(holder, check);
+        free.then_some((holder, held))
+    }
+
+    /// `then` with arm `arm` assumed at home, having let go of what it holds (its parts stay
+    /// where they are as obstacles).
+    fn with_arm_gone<T>(&self, arm: usize, then: impl FnOnce(&Self) -> T) -> T {
         self.hypothesis
             .posture
-            .set(Some((holder, self.arms[holder].home)));
-        self.hypothesis.let_go.set(Some(holder));
-        let free = check(self);
+            .set(Some((arm, self.arms[arm].home)));
+        self.hypothesis.let_go.set(Some(arm));
+        let out = then(self);
         self.hypothesis.posture.set(None);
         self.hypothesis.let_go.set(None);
-        free.then_some((holder, held))
+        out
+    }
+
+    /// `then` with the arm other than `arm` gone ([`Self::with_arm_gone`]); as it is where
+    /// there is no other arm.
+    pub(super) fn with_other_arm_gone<T>(&self, arm: usize, then: impl FnOnce(&Self) -> T) -> T {
+        match (0..self.arms.len()).find(|&a| a != arm) {
+            Some(other) => self.with_arm_gone(other, then),
+            None => then(self),
+        }
     }
 }
 

@@ -59,7 +59,15 @@ impl RapierBackend<'_> {
         }
         self.back_off(arm)?;
         let home = self.arms[arm].home;
-        self.move_joints(arm, &home)
+        self.move_joints(arm, &home)?;
+        // Off its parent once the arm is gone, as the dispatcher sees it: no seat for what
+        // goes through it.
+        if let Some((k, parent)) = part.and_then(|k| self.inserted.iter().find(|(c, _)| *c == k)) {
+            if !self.mated(*k, *parent) {
+                self.strayed.insert(*k);
+            }
+        }
+        Ok(())
     }
 
     /// A free part inserted on its parent can shift as the hand lets go (the arm stops pressing

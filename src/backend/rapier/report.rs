@@ -161,6 +161,8 @@ pub struct ExecutionReport {
     pub skipped: Vec<String>,
     /// Skills not done because their part could not be taken (the run went on without it).
     pub not_done: Vec<String>,
+    /// The parts left out, where and why (`PART at skill N: why`).
+    pub left_out: Vec<String>,
     /// Per skill executed (failed attempts included).
     pub skills: Vec<SkillOutcome>,
     /// Per part.

@@ -34,10 +34,14 @@ pub(super) fn symmetries(shape: Option<&Shape>) -> Vec<Isometry3<f64>> {
         .collect()
 }
 
+/// How much of a shaft's end the pads hold when they reach past it, metres.
+pub(super) const END_HOLD: f64 = 0.003;
+
 /// Grasps synthesised from the side of a cylinder (axis along Z of `centre`, in the part
-/// frame): approaching radially from six directions 15° apart, the pads closing across the diameter, the tool
-/// centre point `depth` inside the surface (at the axis for a thin one), at the middle and,
-/// where the pads (`half_width` either side) fit, near either end.
+/// frame): approaching radially from six directions 15° apart, the pads closing across the
+/// diameter, the tool centre point `depth` inside the surface (at the axis for a thin one), at
+/// the middle and, where the pads (`half_width` either side) fit, near either end and over its
+/// last [`END_HOLD`] only.
 pub(super) fn side_grasps(
     centre: &Isometry3<f64>,
     radius: f64,
@@ -46,8 +50,11 @@ pub(super) fn side_grasps(
     depth: f64,
 ) -> Vec<Isometry3<f64>> {
     let along = height / 2.0 - half_width;
+    // A shaft also by only its last few millimetres, the pads reaching past its end: what is
+    // left free of a shaft held in the air while parts slide on from its other end.
+    let past = height / 2.0 + half_width - END_HOLD;
     let heights: Vec<f64> = if along > 1e-3 {
-        vec![0.0, along, -along]
+        vec![0.0, along, -along, past, -past]
     } else {
         vec![0.0]
     };
@@ -326,8 +333,8 @@ mod tests {
         // A cylinder of radius 5 mm and length 60 mm along Z, its centre 10 mm up.
         let centre = Isometry3::translation(0.0, 0.0, 0.01);
         let grasps = side_grasps(&centre, 0.005, 0.06, 0.01, 0.015);
-        // Six directions × (middle and both ends).
-        assert_eq!(grasps.len(), 18);
+        // Six directions × (middle, both ends, and both ends' last 3 mm).
+        assert_eq!(grasps.len(), 30);
         for g in &grasps {
             let (x, z) = (g.rotation * Vector3::x(), g.rotation * Vector3::z());
             // The gripper comes from +Z of the grasp frame: radially, never along the axis.
@@ -335,12 +342,15 @@ mod tests {
             // The pads close across the diameter: X is normal to both the axis and the approach.
             assert!(x.z.abs() < 1e-12 && x.dot(&z).abs() < 1e-12, "{x}");
             // The tool centre point is on the axis (the radius is thinner than the depth), at the
-            // middle or 20 mm from it (the pads' 10 mm half width inside either end).
+            // middle, 20 mm from it (the pads' 10 mm half width inside either end) or 37 mm
+            // (the pads over the last 3 mm and past the end).
             let p = g.translation.vector;
             assert!(p.x.abs() < 1e-12 && p.y.abs() < 1e-12, "{p}");
             let u = p.z - 0.01;
             assert!(
-                [0.0, 0.02, -0.02].iter().any(|v| (u - v).abs() < 1e-12),
+                [0.0, 0.02, -0.02, 0.037, -0.037]
+                    .iter()
+                    .any(|v| (u - v).abs() < 1e-12),
                 "{u}"
             );
         }
