@@ -214,13 +214,7 @@ impl World {
     /// Applies the skill's effect and re-derives the rule facts.
     pub fn apply_effect(&self, kb: &KnowledgeBase, skill: &Skill) -> Result<()> {
         let (name, _, effect) = skill_files(skill);
-        let u = bind(effect, &self.terms(skill)?);
-        SparqlEvaluator::new()
-            .parse_update(&u)
-            .map_err(|e| Error::Sparql(format!("queries/skills/{name}.effect.ru: {e}")))?
-            .on_store(kb.store())
-            .execute()
-            .map_err(|e| Error::Sparql(format!("queries/skills/{name}.effect.ru: {e}")))?;
+        self.update(kb, skill, name, effect)?;
         let moved: Vec<NamedNode> = skill
             .moved()
             .and_then(|p| self.parts.get(p))
@@ -233,14 +227,21 @@ impl World {
     /// Records that the part Release `skill` let go of did not stay there
     /// (`queries/skills/lost.effect.ru`): no longer in place or attached.
     pub fn lost(&self, kb: &KnowledgeBase, skill: &Skill) -> Result<()> {
-        let u = bind(LOST, &self.terms(skill)?);
+        self.update(kb, skill, "lost", LOST)
+    }
+
+    /// Runs the update `queries/skills/{name}.effect.ru` (`text`) bound to `skill`'s terms.
+    fn update(&self, kb: &KnowledgeBase, skill: &Skill, name: &str, text: &str) -> Result<()> {
+        let u = bind(text, &self.terms(skill)?);
+        let failed = |e: &dyn std::fmt::Display| {
+            Error::Sparql(format!("queries/skills/{name}.effect.ru: {e}"))
+        };
         SparqlEvaluator::new()
             .parse_update(&u)
-            .map_err(|e| Error::Sparql(format!("queries/skills/lost.effect.ru: {e}")))?
+            .map_err(|e| failed(&e))?
             .on_store(kb.store())
             .execute()
-            .map_err(|e| Error::Sparql(format!("queries/skills/lost.effect.ru: {e}")))?;
-        Ok(())
+            .map_err(|e| failed(&e))
     }
 
     /// Re-runs the rules for the parts a skill changed: `queries/rules/placed.rq` from them
