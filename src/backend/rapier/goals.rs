@@ -1,6 +1,7 @@
 //! Where a part goes and how it gets there: its assembled pose on its parent in the current
 //! snapshot (measured parent, stacked free parts kept true to the grounded part), the relation
-//! and insertion axis that place it, and the distance of the pre-contact pose (Eq. 7.4–7.8).
+//! and insertion axis that place it, the distance of the pre-contact pose (Eq. 7.4–7.8), and
+//! whether what a part goes through is in its place.
 
 use nalgebra::{Isometry3, Translation3, Unit, Vector3};
 use rapier3d::prelude::SharedShape;
@@ -13,9 +14,42 @@ const STANDBY_HEIGHT: f64 = 0.25;
 /// How far to the arm's side of the build point the standby pose is, metres.
 const STANDBY_SIDE: f64 = 0.12;
 use crate::backend::motion::to_parry;
+use crate::backend::Failure;
+use crate::interpret::SkillKind;
 use crate::kinematics::poses::{self, PartFrames};
 
 impl RapierBackend<'_> {
+    /// Refuses to take part `k` for the Grasp numbered `at` if it goes through a part (their
+    /// shapes overlap when assembled: a screw through a cap) that the plan puts in before this
+    /// Grasp and that is not in its place: let go and not stayed, or never put in.
+    pub(super) fn goes_through_missing(&self, k: usize, at: usize) -> Result<(), Failure> {
+        if self.in_place(k) {
+            return Ok(());
+        }
+        let put_in_before = |j: usize| {
+            let name = self.asm.parts[j].name.as_str();
+            (self.sequence.skills.iter()).any(|s| {
+                s.index < at
+                    && s.moved() == Some(name)
+                    && matches!(
+                        s.kind,
+                        SkillKind::Insert | SkillKind::Screw | SkillKind::Shift
+                    )
+            })
+        };
+        let missing = |j: usize| {
+            let through = self.world.as_ref().is_some_and(|w| w.is_filtered(k, j));
+            through && (self.strayed.contains(&j) || (put_in_before(j) && !self.in_place(j)))
+        };
+        match (0..self.asm.parts.len()).find(|&j| j != k && missing(j)) {
+            Some(j) => Err(Failure::Invalid(format!(
+                "{} goes through {}, which is not in its place",
+                self.asm.parts[k].name, self.asm.parts[j].name
+            ))),
+            None => Ok(()),
+        }
+    }
+
     /// Where part `k` goes in the world: its pose in the current command's snapshot.
     pub(super) fn goal_pose(&self, k: usize) -> Isometry3<f64> {
         let pose = self

@@ -186,37 +186,6 @@ impl RapierBackend<'_> {
         }
     }
 
-    /// Refuses to take part `k` for the Grasp numbered `at` if it goes through a part (their
-    /// shapes overlap when assembled: a screw through a cap) that the plan puts in before this
-    /// Grasp and that is not in its place: let go and not stayed, or never put in.
-    fn goes_through_missing(&self, k: usize, at: usize) -> Result<(), Failure> {
-        if self.in_place(k) {
-            return Ok(());
-        }
-        let put_in_before = |j: usize| {
-            let name = self.asm.parts[j].name.as_str();
-            (self.sequence.skills.iter()).any(|s| {
-                s.index < at
-                    && s.moved() == Some(name)
-                    && matches!(
-                        s.kind,
-                        SkillKind::Insert | SkillKind::Screw | SkillKind::Shift
-                    )
-            })
-        };
-        let missing = |j: usize| {
-            let through = self.world.as_ref().is_some_and(|w| w.is_filtered(k, j));
-            through && (self.strayed.contains(&j) || (put_in_before(j) && !self.in_place(j)))
-        };
-        match (0..self.asm.parts.len()).find(|&j| j != k && missing(j)) {
-            Some(j) => Err(Failure::Invalid(format!(
-                "{} goes through {}, which is not in its place",
-                self.asm.parts[k].name, self.asm.parts[j].name
-            ))),
-            None => Ok(()),
-        }
-    }
-
     /// The arm carrying part `k`: holding it, or holding a part it is linked to (its parent, or
     /// a part linked onto it: a straw hanging from the spring seated on it).
     pub(super) fn carrier(&self, k: usize) -> Option<usize> {
