@@ -331,14 +331,7 @@ fn baton_out_of_reach() -> Hooked<Execute> {
 fn a_part_that_cannot_be_taken_is_left_out_and_the_rest_goes_on() {
     let (kb, g) = switch();
     // The baton cannot be taken: the pin, which goes onto it, is left out with it.
-    let seq = sequence(vec![
-        skill(1, SkillKind::Grasp, 0, Some("Baton:1"), None),
-        skill(2, SkillKind::Insert, 0, Some("Baton:1"), Some("Case:1")),
-        skill(3, SkillKind::Grasp, 1, Some("Pin:1"), None),
-        skill(4, SkillKind::Insert, 1, Some("Pin:1"), Some("Baton:1")),
-        skill(5, SkillKind::Release, 1, Some("Pin:1"), None),
-        skill(6, SkillKind::Release, 0, Some("Baton:1"), None),
-    ]);
+    let seq = good();
     flexasm::interpret::write(&kb, &g, &seq).unwrap();
     let mut backend = baton_out_of_reach();
     let report = dispatch(&kb, &g, &seq, &mut backend).unwrap();
