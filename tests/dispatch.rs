@@ -293,9 +293,10 @@ fn a_skill_blocked_by_the_holding_arm_has_that_arm_let_go_first() {
 }
 
 #[test]
-fn a_blocked_skill_stops_where_the_holding_arm_has_other_work_first() {
+fn a_blocked_part_is_put_back_where_the_holding_arm_has_other_work_first() {
     let (kb, g) = switch();
-    // The left arm would have to let go of the baton out of turn: it grasps the case first.
+    // The left arm would have to let go of the baton out of turn: it grasps the case first. So
+    // the pin cannot go in: it is put back on the table and left out, saying why.
     let mut skills = good().skills;
     skills.insert(4, skill(5, SkillKind::Grasp, 0, Some("Case:1"), None));
     let seq = sequence(skills);
@@ -305,16 +306,24 @@ fn a_blocked_skill_stops_where_the_holding_arm_has_other_work_first() {
         left_holds: false,
     };
     let report = dispatch(&kb, &g, &seq, &mut backend).unwrap();
-    let stop = report
-        .stop
-        .expect("the blocked insertion must stop the run");
-    assert_eq!(stop.index, 4);
+    let order: Vec<(usize, &str)> = (report.records.iter())
+        .map(|r| (r.index, r.outcome.as_str()))
+        .collect();
+    assert_eq!(order[3].0, 4);
+    assert!(order[3].1.starts_with("blocked:"), "{order:?}");
+    assert_eq!(order[4], (4, "ok"), "the put-back: {order:?}");
+    let pin = report.left_out.iter().find(|l| l.part == "Pin:1").unwrap();
+    assert_eq!(pin.at, 4);
     assert!(
-        stop.reason
+        pin.why
             .contains("blocked: the wrists meet; the left arm holding Baton:1"),
         "{}",
-        stop.reason
+        pin.why
     );
+    // Then the left arm, still holding the baton, is sent to grasp the case: its
+    // precondition stops the run there, not at the pin.
+    let stop = report.stop.expect("the case's grasp must stop the run");
+    assert_eq!(stop.index, 5, "{stop:?}");
 }
 
 /// A backend whose arms cannot reach the baton where it lies.
@@ -409,5 +418,62 @@ fn a_part_held_for_a_part_left_out_is_put_back_and_left_out_too() {
             "not done: Pin:1 left out at skill 4: it goes onto Baton:1, which was left out"
         )
     );
+    assert_eq!(outcomes.len(), 7, "{outcomes:?}");
+}
+
+#[test]
+fn a_part_whose_insertion_fails_is_put_back_and_left_out() {
+    let (kb, g) = switch();
+    // The pin sticks on its way in: it goes back on the table (a removal Release under the
+    // insertion's number) and is left out, saying why; the baton is still let go of.
+    let seq = good();
+    flexasm::interpret::write(&kb, &g, &seq).unwrap();
+    let mut commands = Vec::new();
+    let mut backend: Hooked<_> = Hooked(
+        SymbolicBackend::new(),
+        |c: &Command, b: &mut SymbolicBackend| {
+            commands.push((c.index, c.kind, c.removal));
+            if c.kind == SkillKind::Insert && c.part.as_deref() == Some("Pin:1") {
+                return Err(Failure::Collision(
+                    "Pin:1 is stuck 6.7 mm from its place".into(),
+                ));
+            }
+            b.execute(c)
+        },
+    );
+    let report = dispatch(&kb, &g, &seq, &mut backend).unwrap();
+    drop(backend);
+    assert!(report.stop.is_none(), "{:?}", report.stop);
+    assert_eq!(
+        commands,
+        vec![
+            (1, SkillKind::Grasp, false),
+            (2, SkillKind::Insert, false),
+            (3, SkillKind::Grasp, false),
+            (4, SkillKind::Insert, false),
+            (4, SkillKind::Release, true),
+            (6, SkillKind::Release, false),
+        ]
+    );
+    let pin = report.left_out.iter().find(|l| l.part == "Pin:1").unwrap();
+    assert_eq!(pin.at, 4);
+    assert!(
+        pin.why
+            .starts_with("its Insert skill failed (collision: Pin:1 is stuck")
+            && pin.why.ends_with("it was put back on the table"),
+        "{}",
+        pin.why
+    );
+    let outcomes: Vec<(usize, &str)> = (report.records.iter())
+        .map(|r| (r.index, r.outcome.as_str()))
+        .collect();
+    assert_eq!(outcomes[4], (4, "ok"), "the put-back: {outcomes:?}");
+    assert!(
+        outcomes[5]
+            .1
+            .starts_with("not done: Pin:1 left out at skill 4"),
+        "{outcomes:?}"
+    );
+    assert_eq!(outcomes[6], (6, "ok"), "{outcomes:?}");
     assert_eq!(outcomes.len(), 7, "{outcomes:?}");
 }

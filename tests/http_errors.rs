@@ -462,8 +462,9 @@ fn finished(s: &Server, path: &str) -> serde_json::Value {
 fn jobs_are_bounded_report_progress_and_fail_with_reasons() {
     let mut backends = Backends::default();
     backends.add("slow", Arc::new(|| Box::new(Slow(SymbolicBackend::new()))));
-    // Skill 4 is the pin's insertion (a failure there stops the run); skill 3 its grasp (the
-    // pin is left out and the rest goes on).
+    // Skill 4 is the pin's insertion (failed, the pin is to be put back by a Release under the
+    // same number, which fails too: that stops the run); skill 3 its grasp (the pin is left out
+    // and the rest goes on).
     backends.add(
         "failing",
         Arc::new(|| Box::new(Failing(SymbolicBackend::new(), 4))),

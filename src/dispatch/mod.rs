@@ -172,7 +172,8 @@ fn destination<'q>(grasp: &Skill, queue: &'q VecDeque<Skill>) -> Option<&'q str>
 
 /// The Release that puts the part `insertion` moves back on the table, for an insertion onto a
 /// part left out after the arm took its part (the BDU's idler pulley, held when its shaft could
-/// not be taken): the part is then left out too.
+/// not be taken) or an insertion that failed (a screw stuck on its way in): the part is then
+/// left out too.
 fn put_back(insertion: &Skill) -> Option<Skill> {
     matches!(
         insertion.kind,
@@ -193,9 +194,11 @@ fn put_back(insertion: &Skill) -> Option<Skill> {
 /// that arm let go first, once ([`let_go_first`]); a part the backend cannot take (its Grasp
 /// fails, nothing held) is left out: its later skills are recorded as [`NOT_DONE`] and the rest
 /// of the plan goes on (a later skill that needed it fails its precondition and stops the run),
-/// and so is a part to go onto it (one already held is put back on the table first), and a
-/// part that does not stay where a Release lets go of it;
-/// any other failure stops the run.
+/// and so is a part to go onto it (one already held is put back on the table first), a part
+/// whose insertion fails otherwise than by a slip (put back on the table, out the way it was
+/// going in, [`put_back`]), and a part that does not stay where a Release lets go of it;
+/// any other failure (a put-back or a Release that fails, a slip past the retries) stops the
+/// run.
 pub fn dispatch(
     kb: &KnowledgeBase,
     graph: &NamedNode,
@@ -325,6 +328,23 @@ pub fn dispatch(
                         queue.push_front(release);
                         continue;
                     }
+                }
+                // An insertion that failed otherwise (stuck, no path, unreachable): the part goes
+                // back on the table, out the way it was going in, and is left out; the rest of the
+                // plan goes on. Once only: a part that cannot even be put back stops the run.
+                if let (Some(release), None, None, Some(part)) = (
+                    put_back(skill).filter(|_| !matches!(f, Failure::Slip(_))),
+                    &putting_back,
+                    skill.moved().and_then(|p| out_at(&left_out, p)),
+                    skill.moved(),
+                ) {
+                    let why = format!(
+                        "its {} skill failed ({f}); it was put back on the table",
+                        skill.kind.name()
+                    );
+                    putting_back = Some((release.index, part.to_string(), why));
+                    queue.push_front(release);
+                    continue;
                 }
                 // A Grasp that failed without a slip took nothing (its precondition had the arm
                 // empty): the part is left out.

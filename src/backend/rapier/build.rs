@@ -59,6 +59,8 @@ impl RapierBackend<'_> {
         self.inserted.clear();
         self.loosened.clear();
         self.placed_in.clear();
+        self.strayed.clear();
+        self.inserting = None;
         self.kitting = poses.clone();
         for (c, p) in &scene.attached {
             let (Some(&c), Some(&p)) = (self.names.get(c), self.names.get(p)) else {

@@ -149,6 +149,9 @@ pub struct RapierBackend<'a> {
     /// Parts a Release let go of that did not stay on their parent (not mated with it any
     /// more): no seat for what goes through them.
     strayed: BTreeSet<usize>,
+    /// The insertion begun last and not finished (child, parent): a part put back after its
+    /// insertion failed part-way comes out the way it was going in.
+    inserting: Option<(usize, usize)>,
     /// The skills to run, arms chosen by reach ([`RapierBackend::for_sequence`]).
     sequence: SkillSequence,
     /// Where `sequence` differs from the interpretation.
@@ -201,6 +204,7 @@ impl<'a> RapierBackend<'a> {
             crowded: Vec::new(),
             kitted: Vec::new(),
             strayed: BTreeSet::new(),
+            inserting: None,
             sequence,
             reassigned: Vec::new(),
         }

@@ -1,7 +1,7 @@
 //! Letting go: Release as physics, with the part checked for staying put, and the removal of a
 //! part from the assembly (the block world's undo) back onto the table.
 
-use nalgebra::{Isometry3, Translation3};
+use nalgebra::{Isometry3, Translation3, Vector3};
 
 use super::skills::{RELEASE_CLEARANCE, SLOW};
 use super::RapierBackend;
@@ -19,8 +19,15 @@ impl RapierBackend<'_> {
     pub(super) fn release(&mut self, arm: usize, removal: bool) -> Result<(), Failure> {
         let stroke = self.options.gripper.stroke;
         let part = self.world()?.held(arm);
-        if let (true, Some(k)) = (removal, part) {
-            self.put_back(arm, k)?;
+        match (removal, part) {
+            (true, Some(k)) => self.put_back(arm, k)?,
+            (true, None) => {
+                return Err(Failure::Invalid(format!(
+                    "the {} arm holds nothing to take off the assembly",
+                    self.arms[arm].name
+                )))
+            }
+            _ => {}
         }
         // Where the part is as the hand lets go: the reference for whether it stays put.
         self.released_at = part.and_then(|k| Some((k, self.world.as_ref()?.pose(k)?)));
@@ -116,27 +123,8 @@ impl RapierBackend<'_> {
         // 6 cm, or less where the arm would fold into itself or meet something there (a
         // horizontal screw pulled back towards the arm): the move home is planned from there.
         let from = self.flange_commanded(arm);
-        let q = self.arms[arm].q;
-        let scene = self.collision_scene(arm, None);
-        let others: Vec<_> = self.arms.iter().map(|a| a.q).collect();
-        let clear = |d: f64| {
-            let back = from * Translation3::new(0.0, 0.0, -d);
-            let end = match self.ik_tracking(arm, &back, &q) {
-                Ok(end) => end,
-                Err(e) => {
-                    if super::tracing() {
-                        eprintln!("back off {d} m: {e}");
-                    }
-                    return None;
-                }
-            };
-            let free = scene.world.check(arm, &end, &others, &scene.held, &[]);
-            if let (Err(hit), true) = (&free, super::tracing()) {
-                eprintln!("back off {d} m: {hit}");
-            }
-            free.is_ok().then_some(back)
-        };
-        let Some(back) = [0.06, 0.04, 0.02].into_iter().find_map(clear) else {
+        let back = from.rotation * -Vector3::z();
+        let Some(back) = self.clear_straight(arm, &back, &[0.06, 0.04, 0.02], "back off") else {
             return Ok(());
         };
         match self.move_straight(arm, &back, SLOW) {
@@ -145,24 +133,69 @@ impl RapierBackend<'_> {
         }
     }
 
+    /// The flange moved straight along `direction` (world) by the first of `distances`
+    /// (metres) that the arm reaches with its posture clear of the cell, itself and what it
+    /// holds; `None` if none is. `what` names the move in the trace.
+    fn clear_straight(
+        &self,
+        arm: usize,
+        direction: &Vector3<f64>,
+        distances: &[f64],
+        what: &str,
+    ) -> Option<Isometry3<f64>> {
+        let from = self.flange_commanded(arm);
+        let q = self.arms[arm].q;
+        let scene = self.collision_scene(arm, None);
+        let others: Vec<_> = self.arms.iter().map(|a| a.q).collect();
+        let clear = |d: &f64| {
+            let to = Translation3::from(direction * *d) * from;
+            let end = match self.ik_tracking(arm, &to, &q) {
+                Ok(end) => end,
+                Err(e) => {
+                    if super::tracing() {
+                        eprintln!("{what} {d} m: {e}");
+                    }
+                    return None;
+                }
+            };
+            let free = scene.world.check(arm, &end, &others, &scene.held, &[]);
+            if let (Err(hit), true) = (&free, super::tracing()) {
+                eprintln!("{what} {d} m: {hit}");
+            }
+            free.is_ok().then_some(to)
+        };
+        distances.iter().find_map(clear)
+    }
+
     /// Takes held part `k` off the assembly: out of its parent the way it went in (clear of
-    /// the bounding boxes), then over the place it was kitted and down onto the table, turned as
-    /// it is in the hand (a part never put in: as it was kitted). It is no longer inserted,
-    /// linked or placed.
+    /// the bounding boxes; also where its insertion failed part-way), then over the place it was
+    /// kitted and down onto the table, turned as it is in the hand (a part never put in: as it
+    /// was kitted). It is no longer inserted, linked or placed.
     fn put_back(&mut self, arm: usize, k: usize) -> Result<(), Failure> {
         if let Some((_, joint)) = self.links.remove(&k) {
             self.world()?.detach(joint);
         }
         let inserted = self.inserted.iter().find(|(c, _)| *c == k).copied();
-        if let Some((_, parent)) = inserted {
-            // Out the way it went in: the relation of the snapshot it was placed for.
-            let placed_for = self.snapshot_of(k);
+        let part_way = self.inserting.take().filter(|(c, _)| *c == k);
+        if let Some((_, parent)) = inserted.or(part_way) {
+            // Out the way it went in: the relation of the snapshot it was placed for (of the
+            // current one, for an insertion that failed).
+            let placed_for = match inserted {
+                Some(_) => self.snapshot_of(k),
+                None => self.snapshot,
+            };
             let now = std::mem::replace(&mut self.snapshot, placed_for);
             let axis = self.insertion_axis(k, parent).into_inner();
             let here = self.world()?.pose(k).unwrap_or_else(Isometry3::identity);
             let out = self.approach_distance_from(k, parent, &here);
             self.snapshot = now;
-            let flange = Translation3::from(-axis * out) * self.flange_commanded(arm);
+            // All the way out where the arm can end there clear of itself and the cell; else as
+            // far as it can (the spring pulled out of the perfume bottle towards the arm folds
+            // it into itself): the path over to the table is planned from there.
+            let fractions = [1.0, 0.8, 0.6, 0.4].map(|f| f * out);
+            let flange = self
+                .clear_straight(arm, &-axis, &fractions, "out of the assembly")
+                .unwrap_or_else(|| Translation3::from(-axis * out) * self.flange_commanded(arm));
             self.move_straight(arm, &flange, SLOW)?;
         }
         self.inserted.retain(|(c, _)| *c != k);

@@ -469,6 +469,7 @@ impl RapierBackend<'_> {
         if let Some((_, joint)) = self.links.remove(&k) {
             self.world()?.detach(joint);
         }
+        self.inserting = Some((k, onto));
         let seen = self.world()?.pose(k).unwrap_or(target);
         let in_hand = self.flange_measured(arm).inverse() * seen;
         let flange_for = |part: &Isometry3<f64>| part * in_hand.inverse();
@@ -505,6 +506,7 @@ impl RapierBackend<'_> {
         }
         self.place_precisely(arm, k, &target)?;
         self.inserted.insert((k, onto));
+        self.inserting = None;
         self.placed_in.insert(k, self.snapshot);
         self.loosened.remove(&k);
         self.secure(k, onto, kind == SkillKind::Screw)?;
