@@ -135,6 +135,37 @@ fn the_perfume_spring_goes_onto_the_straw_held_in_the_air_by_its_end() {
     assert!(m < 1e-3 && rad.to_degrees() < 1.0, "{m} m, {rad} rad");
 }
 
+/// The whole perfume (11 skills, ≈ 55 simulated seconds): the spring, with the straw let go of
+/// (in the way of the spring's arm), sticks on its way into the bottle; it is taken out the way
+/// it was going in, set down where it was kitted, and left out with what goes onto it; the run
+/// goes on to its end.
+#[test]
+fn a_part_stuck_on_its_way_in_is_put_back_on_the_table_and_the_run_goes_on() {
+    let (report, outcomes, _) = run("thesis/perfume.json", 11, RapierOptions::default());
+    assert!(report.stop.is_none(), "{:?} {outcomes:?}", report.stop);
+    let spring = report.left_out.iter().find(|l| l.part == "Spring:1");
+    let spring = spring.unwrap_or_else(|| panic!("{:?}", report.left_out));
+    assert_eq!(spring.at, 4);
+    assert!(
+        spring
+            .why
+            .starts_with("its Insert skill failed (collision: Spring:1 is stuck"),
+        "{}",
+        spring.why
+    );
+    // The put-back: a removal Release under the insertion's number, right after it.
+    let at = (report.records.iter())
+        .position(|r| r.index == 4 && r.kind.name() == "Release")
+        .expect("the put-back is logged under the insertion's number");
+    assert!(report.records[at - 1].outcome.contains("is stuck"));
+    assert_eq!(report.records[at].outcome, "ok");
+    // Set down where it was kitted (metres and radians).
+    let (m, rad) = report.records[at].pose_error.unwrap();
+    assert!(m < 5e-3 && rad.to_degrees() < 2.0, "{m} m, {rad} rad");
+    let out: Vec<&str> = report.left_out.iter().map(|l| l.part.as_str()).collect();
+    assert_eq!(out, ["Spring:1", "Top:1", "Brace:1"]);
+}
+
 #[test]
 fn an_insertion_lands_within_a_millimetre_and_a_degree() {
     let (report, outcomes, _) = run("thesis/blockworld.json", 2, RapierOptions::default());

@@ -177,12 +177,14 @@ impl RapierBackend<'_> {
         }
         let inserted = self.inserted.iter().find(|(c, _)| *c == k).copied();
         let part_way = self.inserting.take().filter(|(c, _)| *c == k);
-        if let Some((_, parent)) = inserted.or(part_way) {
+        // The failed insertion is the last way in (the perfume's spring, on the straw in the
+        // air, stuck on its way into the bottle).
+        if let Some((_, parent)) = part_way.or(inserted) {
             // Out the way it went in: the relation of the snapshot it was placed for (of the
             // current one, for an insertion that failed).
-            let placed_for = match inserted {
-                Some(_) => self.snapshot_of(k),
-                None => self.snapshot,
+            let placed_for = match part_way {
+                None => self.snapshot_of(k),
+                Some(_) => self.snapshot,
             };
             let now = std::mem::replace(&mut self.snapshot, placed_for);
             let axis = self.insertion_axis(k, parent).into_inner();
@@ -211,8 +213,9 @@ impl RapierBackend<'_> {
             .ok_or_else(|| Failure::Invalid(format!("{name} has no kitting pose")))?;
         let in_hand = self.flange_measured(arm).inverse() * seen;
         // Taken off the assembly: turned as it is in the hand. Never put in (left out while
-        // held): as it was kitted, which the hand reached when it took it.
-        let turn = if inserted.is_some() {
+        // held) or stuck on its way in: as it was kitted, which the hand reached when it took
+        // it (the spring stood up as in the bottle had the wrist on the table).
+        let turn = if inserted.is_some() && part_way.is_none() {
             seen.rotation
         } else {
             slot.rotation
