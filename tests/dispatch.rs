@@ -477,3 +477,47 @@ fn a_part_whose_insertion_fails_is_put_back_and_left_out() {
     assert_eq!(outcomes[6], (6, "ok"), "{outcomes:?}");
     assert_eq!(outcomes.len(), 7, "{outcomes:?}");
 }
+
+#[test]
+fn a_part_an_insertion_did_not_bring_to_its_place_is_put_back_and_left_out() {
+    let (kb, g) = switch();
+    // The pin's insertion runs, but the backend sees the pin short of its place, still held:
+    // it goes back on the table and is left out, saying what the backend saw.
+    let seq = good();
+    flexasm::interpret::write(&kb, &g, &seq).unwrap();
+    let mut commands = Vec::new();
+    let mut backend: Hooked<_> = Hooked(
+        SymbolicBackend::new(),
+        |c: &Command, b: &mut SymbolicBackend| {
+            commands.push((c.index, c.kind, c.removal));
+            let mut seen = b.execute(c)?;
+            if c.kind == SkillKind::Insert && c.part.as_deref() == Some("Pin:1") {
+                seen.placed.remove("Pin:1");
+            }
+            Ok(seen)
+        },
+    );
+    let report = dispatch(&kb, &g, &seq, &mut backend).unwrap();
+    drop(backend);
+    assert!(report.stop.is_none(), "{:?}", report.stop);
+    assert_eq!(
+        commands,
+        vec![
+            (1, SkillKind::Grasp, false),
+            (2, SkillKind::Insert, false),
+            (3, SkillKind::Grasp, false),
+            (4, SkillKind::Insert, false),
+            (4, SkillKind::Release, true),
+            (6, SkillKind::Release, false),
+        ]
+    );
+    let pin = report.left_out.iter().find(|l| l.part == "Pin:1").unwrap();
+    assert_eq!(
+        (pin.at, pin.why.as_str()),
+        (
+            4,
+            "it did not reach its place (the hooked backend reports Pin:1 not placed, \
+             predicted placed); it was put back on the table"
+        )
+    );
+}

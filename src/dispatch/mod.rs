@@ -385,32 +385,25 @@ pub fn dispatch(
             .collect();
         let predicted = world.predicted(kb, &about)?;
         if let Some(mismatch) = compare(&predicted, &observed) {
-            // A part let go of that did not stay (nothing secures it yet, as the plan lets go
-            // before its screw): left out, said why, and the rest goes on.
-            if let (SkillKind::Release, false, Some(part)) =
-                (skill.kind, skill.removal, skill.moved())
-            {
-                let attached =
-                    |pairs: &BTreeSet<(String, String)>| pairs.iter().any(|(a, _)| a == part);
-                let strayed = (predicted.placed.contains(part) && !observed.placed.contains(part))
-                    || (attached(&predicted.attached) && !attached(&observed.attached));
-                if strayed {
+            let seen = format!("the {} backend reports {mismatch}", backend.name());
+            match (missed(skill, &predicted, &observed, &seen), skill.moved()) {
+                (Some(Missed::Lost(why)), Some(part)) => {
                     world.lost(kb, skill)?;
                     left_out.push(LeftOut {
                         part: part.to_string(),
                         at: skill.index,
-                        why: format!(
-                            "it did not stay where it was let go, nothing securing it yet (the {} backend reports {mismatch})",
-                            backend.name()
-                        ),
+                        why,
                     });
                     continue;
                 }
+                (Some(Missed::PutBack(release, why)), Some(part)) if putting_back.is_none() => {
+                    putting_back = Some((release.index, part.to_string(), why));
+                    queue.push_front(release);
+                    continue;
+                }
+                _ => {}
             }
-            stop = Some(stopped(format!(
-                "the {} backend reports {mismatch}",
-                backend.name()
-            )));
+            stop = Some(stopped(seen));
             break;
         }
     }
@@ -421,6 +414,52 @@ pub fn dispatch(
         stop,
         left_out,
     })
+}
+
+/// What becomes of the part of a skill whose effect the backend did not confirm.
+enum Missed {
+    /// It is no longer where the plan has it, and no arm holds it: left out, saying why.
+    Lost(String),
+    /// Still held away from its place: put back on the table by this Release, then left out.
+    PutBack(Skill, String),
+}
+
+/// Whether the mismatch `seen` after `skill` leaves its part out rather than stopping the run:
+/// a part let go of that did not stay (nothing secures it yet, as the plan lets go before its
+/// screw) is lost; one an insertion did not bring to its place is put back on the table where
+/// the arm still holds it (the BDU's end cap on a shaft the part-pose noise had off its line),
+/// else (a screw let go of) lost.
+fn missed(
+    skill: &Skill,
+    predicted: &Predicted,
+    observed: &Observation,
+    seen: &str,
+) -> Option<Missed> {
+    let part = skill.moved().filter(|_| !skill.removal)?;
+    let placed_not = predicted.placed.contains(part) && !observed.placed.contains(part);
+    let attached = |pairs: &BTreeSet<(String, String)>| pairs.iter().any(|(a, _)| a == part);
+    let arm = skill.arm_name.as_deref().unwrap_or_default();
+    match skill.kind {
+        SkillKind::Release
+            if placed_not || (attached(&predicted.attached) && !attached(&observed.attached)) =>
+        {
+            Some(Missed::Lost(format!(
+                "it did not stay where it was let go, nothing securing it yet ({seen})"
+            )))
+        }
+        SkillKind::Insert | SkillKind::Screw | SkillKind::Shift if placed_not => {
+            let why = format!("it did not reach its place ({seen})");
+            let held = observed.holding.get(arm).cloned().flatten().as_deref() == Some(part);
+            match put_back(skill).filter(|_| held) {
+                Some(release) => Some(Missed::PutBack(
+                    release,
+                    format!("{why}; it was put back on the table"),
+                )),
+                None => Some(Missed::Lost(why)),
+            }
+        }
+        _ => None,
+    }
 }
 
 /// The predicted state of the arms and of the parts a skill touched, as the backend would
