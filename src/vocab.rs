@@ -245,7 +245,7 @@ terms! {
     IS_SCREW = "isScrew";
     /// True if the relation is already satisfied in the initial scene (named _PRESAT), e.g. a set screw delivered in its pulley.
     IS_PRESATISFIED = "isPresatisfied";
-    /// The n of a _G<n> suffix: relations with the same group belong to one multi-contact child such as a belt.
+    /// The n of a `_G<n>` suffix: relations with the same group belong to one multi-contact child such as a belt.
     MULTI_CONTACT_GROUP = "multiContactGroup";
     /// The X coordinate.
     X = "x";

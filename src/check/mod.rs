@@ -1,7 +1,7 @@
 //! Insertion feasibility: can every action of a plan actually be carried out?
 //!
 //! The plan is replayed on the model: parts appear as the actions place them, and each
-//! insertion is swept ([`sweep`]) along its axis from outside the parent's enlarged box to the
+//! insertion is swept (`sweep`) along its axis from outside the parent's enlarged box to the
 //! final pose against every part already there. A blocked action names the blocking part and
 //! how far the moving part got; the report then tries the subassembly rule (Sec. 5.1.1.5: put the
 //! child on its parent before the parent goes in, insert both) and a reordering (insert before

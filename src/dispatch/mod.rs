@@ -190,13 +190,13 @@ fn put_back(insertion: &Skill) -> Option<Skill> {
 
 /// Runs `seq` on `backend`, logging every skill into the store. A backend slip (a part lost
 /// from the gripper) is recovered from up to [`MAX_RETRIES`] times by re-planning the rest
-/// from the observed state ([`recovery`]); a skill blocked by the arm holding its parent has
-/// that arm let go first, once ([`let_go_first`]); a part the backend cannot take (its Grasp
+/// from the observed state (`recovery`); a skill blocked by the arm holding its parent has
+/// that arm let go first, once (`let_go_first`); a part the backend cannot take (its Grasp
 /// fails, nothing held) is left out: its later skills are recorded as [`NOT_DONE`] and the rest
 /// of the plan goes on (a later skill that needed it fails its precondition and stops the run),
 /// and so is a part to go onto it (one already held is put back on the table first), a part
 /// whose insertion fails otherwise than by a slip (put back on the table, out the way it was
-/// going in, [`put_back`]), and a part that does not stay where a Release lets go of it;
+/// going in, `put_back`), and a part that does not stay where a Release lets go of it;
 /// any other failure (a put-back or a Release that fails, a slip past the retries) stops the
 /// run.
 pub fn dispatch(

@@ -3,7 +3,7 @@
 //! The format is described for users in `docs/assembly-format.md` and formally in
 //! `docs/assembly.schema.json`. These types only describe the *shape* of a document; the rules
 //! that need more than one field (names that must exist, one grounded part per snapshot, unit
-//! quaternions, …) are checked in [`super::validate`].
+//! quaternions, …) are checked in [`super::resolve`].
 
 use serde::Deserialize;
 

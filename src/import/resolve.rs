@@ -1,4 +1,4 @@
-//! Checking a parsed document and resolving it into the [`model`](crate::model).
+//! Checking a parsed document and resolving it into the [`crate::model`].
 //!
 //! Every rule that spans more than one field lives here. All problems of a document are
 //! collected (not just the first), each with its JSON path and a fix.

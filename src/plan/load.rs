@@ -18,7 +18,7 @@ const CONNECTIONS: &str = include_str!("../../queries/plan/connections.rq");
 const GROUNDED: &str = include_str!("../../queries/plan/grounded.rq");
 const CONTACTS: &str = include_str!("../../queries/plan/contacts.rq");
 
-/// The planner's queries by name, in the order [`load`] runs them (for benchmarks, and for
+/// The planner's queries by name, in the order `load` runs them (for benchmarks, and for
 /// running them over HTTP the way the planner runs them in-process).
 pub const QUERIES: [(&str, &str); 5] = [
     ("snapshots", SNAPSHOTS),

@@ -2,7 +2,7 @@
 //! assembly.
 //!
 //! The store is in memory by default. With the `rocksdb` cargo feature it can live in a
-//! directory ([`KnowledgeBase::open`]). Every write of an assembly is one transaction: either
+//! directory (`KnowledgeBase::open`, with the `rocksdb` feature). Every write of an assembly is one transaction: either
 //! all its triples land, or none do.
 
 pub mod iri;

@@ -46,7 +46,7 @@ pub struct ArmModel {
     /// Gripper shapes, each posed in the flange frame (DH frame 6).
     pub tool: Vec<(Isometry3<f64>, SharedShape)>,
     /// The finger pads, posed in the flange frame: like [`ArmModel::tool`], but kept only
-    /// [`PAD_MARGIN`] off obstacles and the parts the other arms hold.
+    /// `PAD_MARGIN` off obstacles and the parts the other arms hold.
     pub pads: Vec<(Isometry3<f64>, SharedShape)>,
 }
 
