@@ -9,7 +9,7 @@ use nalgebra::{Isometry3, Translation3};
 use super::grasps::closed_width;
 use super::skills::planner_shape;
 use super::RapierBackend;
-use crate::backend::motion::Obstacle;
+use crate::backend::motion::{CollisionWorld, Obstacle};
 use crate::interpret::{SkillKind, SkillSequence};
 use crate::kinematics::poses::{self, PartFrames};
 use crate::kinematics::Joints;
@@ -167,14 +167,17 @@ impl RapierBackend<'_> {
         let goal = self.insertion_goal(k);
         let distant = self.insertion_distant(k)?;
         let (local, shape) = planner_shape(&self.asm.parts[k])?;
-        let mut world = self.collision_scene(holder, Some(width)).world;
-        world.obstacles = vec![Obstacle {
-            label: self.asm.parts[k].name.clone(),
-            pose: goal * local,
-            shape,
-        }];
-        // A straight, slow insertion: closer than the planner's margin is still clear.
-        world.margin = PATH_MARGIN;
+        // The hands and the part only; a straight, slow insertion: closer than the planner's
+        // margin is still clear.
+        let world = CollisionWorld {
+            arms: self.arm_models(holder, Some(width)),
+            obstacles: vec![Obstacle {
+                label: self.asm.parts[k].name.clone(),
+                pose: goal * local,
+                shape,
+            }],
+            margin: PATH_MARGIN,
+        };
         let back = goal.translation.vector - distant.translation.vector;
         let from = Translation3::from(back) * flange;
         let hit = world

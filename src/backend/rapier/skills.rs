@@ -64,14 +64,12 @@ pub(super) fn planner_shape(part: &crate::model::Part) -> Option<(Isometry3<f64>
 }
 
 impl RapierBackend<'_> {
-    /// The kinematic collision scene for a move of `arm`: the table, both arms with their
-    /// grippers (`arm`'s at `opening` if given, else as they are), every part not carried as its
-    /// bounding box where it is, and the carried parts.
-    pub(super) fn collision_scene(&self, arm: usize, opening: Option<f64>) -> CollisionScene {
+    /// Every arm's kinematic model with its gripper as it is now: the palm and the two pads at
+    /// their current opening (`arm`'s at `opening` if given; the moving arm opens fully before a
+    /// grasp and is closed on its part while carrying).
+    pub(super) fn arm_models(&self, arm: usize, opening: Option<f64>) -> Vec<ArmModel> {
         let spec = self.options.gripper;
         let palm_len = (spec.tcp - spec.pad[2]).max(0.02);
-        // Each arm's gripper as it is now: the palm and the two pads at their current opening
-        // (the moving arm opens fully before a grasp and is closed on its part while carrying).
         let tool = |opening: f64| {
             let pad = |side: f64| {
                 (
@@ -97,8 +95,7 @@ impl RapierBackend<'_> {
             );
             (vec![palm], vec![pad(1.0), pad(-1.0)])
         };
-        let arms = self
-            .arms
+        self.arms
             .iter()
             .enumerate()
             .map(|(i, a)| {
@@ -114,7 +111,14 @@ impl RapierBackend<'_> {
                     ..ArmModel::new(&a.name, Ur::UR5, a.base)
                 }
             })
-            .collect();
+            .collect()
+    }
+
+    /// The kinematic collision scene for a move of `arm`: the table, both arms with their
+    /// grippers (`arm`'s at `opening` if given, else as they are), every part not carried as its
+    /// bounding box where it is, and the carried parts.
+    pub(super) fn collision_scene(&self, arm: usize, opening: Option<f64>) -> CollisionScene {
+        let arms = self.arm_models(arm, opening);
         let mut obstacles = vec![Obstacle {
             label: "table".into(),
             pose: Isometry3::translation(0.0, 0.0, -self.cell.table_thickness / 2.0),
