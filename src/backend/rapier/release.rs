@@ -169,14 +169,17 @@ impl RapierBackend<'_> {
 
     /// Takes held part `k` off the assembly: out of its parent the way it went in (clear of
     /// the bounding boxes; also where its insertion failed part-way), then over the place it was
-    /// kitted and down onto the table, turned as it is in the hand (a part never put in: as it
-    /// was kitted). It is no longer inserted, linked or placed.
+    /// kitted and down onto the table, turned as it is in the hand (a part never in its place:
+    /// as it was kitted). It is no longer inserted, linked or placed.
     fn put_back(&mut self, arm: usize, k: usize) -> Result<(), Failure> {
         if let Some((_, joint)) = self.links.remove(&k) {
             self.world()?.detach(joint);
         }
         let inserted = self.inserted.iter().find(|(c, _)| *c == k).copied();
         let part_way = self.inserting.take().filter(|(c, _)| *c == k);
+        // Taken off the assembly from its place (the block world's undo), not one that never got
+        // there: an insertion that stuck, or that ended short of the place (the BDU's end cap).
+        let from_place = inserted.is_some() && part_way.is_none() && self.at_final(k);
         // The failed insertion is the last way in (the perfume's spring, on the straw in the
         // air, stuck on its way into the bottle).
         if let Some((_, parent)) = part_way.or(inserted) {
@@ -212,10 +215,11 @@ impl RapierBackend<'_> {
             .get(k)
             .ok_or_else(|| Failure::Invalid(format!("{name} has no kitting pose")))?;
         let in_hand = self.flange_measured(arm).inverse() * seen;
-        // Taken off the assembly: turned as it is in the hand. Never put in (left out while
-        // held) or stuck on its way in: as it was kitted, which the hand reached when it took
-        // it (the spring stood up as in the bottle had the wrist on the table).
-        let turn = if inserted.is_some() && part_way.is_none() {
+        // Taken off the assembly from its place: turned as it is in the hand. Never put in (left
+        // out while held) or never in its place: as it was kitted, which the hand reached when
+        // it took it (the perfume's spring and the BDU's end cap, stood up as on their parents,
+        // had the wrist on the table).
+        let turn = if from_place {
             seen.rotation
         } else {
             slot.rotation
