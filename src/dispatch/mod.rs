@@ -426,9 +426,10 @@ enum Missed {
 
 /// Whether the mismatch `seen` after `skill` leaves its part out rather than stopping the run:
 /// a part let go of that did not stay (nothing secures it yet, as the plan lets go before its
-/// screw) is lost; one an insertion did not bring to its place is put back on the table where
-/// the arm still holds it (the BDU's end cap on a shaft the part-pose noise had off its line),
-/// else (a screw let go of) lost.
+/// screw) is lost; one an insertion did not bring to its place, or did not seat on what it went
+/// onto (the BDU's idler pulley on its shaft held in the air, 1.4 mm off), is put back on the
+/// table where the arm still holds it (the BDU's end cap on a shaft the part-pose noise had off
+/// its line), else (a screw let go of) lost.
 fn missed(
     skill: &Skill,
     predicted: &Predicted,
@@ -438,16 +439,13 @@ fn missed(
     let part = skill.moved().filter(|_| !skill.removal)?;
     let placed_not = predicted.placed.contains(part) && !observed.placed.contains(part);
     let attached = |pairs: &BTreeSet<(String, String)>| pairs.iter().any(|(a, _)| a == part);
+    let off = placed_not || (attached(&predicted.attached) && !attached(&observed.attached));
     let arm = skill.arm_name.as_deref().unwrap_or_default();
     match skill.kind {
-        SkillKind::Release
-            if placed_not || (attached(&predicted.attached) && !attached(&observed.attached)) =>
-        {
-            Some(Missed::Lost(format!(
-                "it did not stay where it was let go, nothing securing it yet ({seen})"
-            )))
-        }
-        SkillKind::Insert | SkillKind::Screw | SkillKind::Shift if placed_not => {
+        SkillKind::Release if off => Some(Missed::Lost(format!(
+            "it did not stay where it was let go, nothing securing it yet ({seen})"
+        ))),
+        SkillKind::Insert | SkillKind::Screw | SkillKind::Shift if off => {
             let why = format!("it did not reach its place ({seen})");
             let held = observed.holding.get(arm).cloned().flatten().as_deref() == Some(part);
             match put_back(skill).filter(|_| held) {

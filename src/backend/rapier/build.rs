@@ -61,6 +61,7 @@ impl RapierBackend<'_> {
         self.placed_in.clear();
         self.strayed.clear();
         self.inserting = None;
+        self.picked.clear();
         self.kitting = poses.clone();
         for (c, p) in &scene.attached {
             let (Some(&c), Some(&p)) = (self.names.get(c), self.names.get(p)) else {

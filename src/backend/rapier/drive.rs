@@ -15,7 +15,7 @@ use crate::kinematics::{pose_error, Joints, Ur};
 /// branch flip (the straight line passes a singularity), radians.
 pub(super) const FLIP: f64 = 0.6;
 /// How many of the free postures reaching a pose a move tries to plan a path to, best first.
-const GOAL_BRANCHES: usize = 3;
+pub(super) const GOAL_BRANCHES: usize = 3;
 /// A straight-move step with a larger joint jump is resampled 2^this times finer.
 const SINGULAR_DEPTH: u32 = 8;
 /// Straight moves are cut into steps of at most this length (m) and angle (rad).
@@ -239,7 +239,7 @@ impl RapierBackend<'_> {
     /// branch within the half ranges if it is free, then the free ones of all branches by
     /// distance from the arm's command. Never empty: none free is an error saying what the
     /// preferred posture hits.
-    fn free_postures(
+    pub(super) fn free_postures(
         &self,
         arm: usize,
         flange: &Isometry3<f64>,

@@ -152,6 +152,9 @@ pub struct RapierBackend<'a> {
     /// The insertion begun last and not finished (child, parent): a part put back after its
     /// insertion failed part-way comes out the way it was going in.
     inserting: Option<(usize, usize)>,
+    /// Where each part was taken from the table, as the flange pose that took it: a part never
+    /// in its place is put back by the hand as it took it.
+    picked: HashMap<usize, Isometry3<f64>>,
     /// The skills to run, arms chosen by reach ([`RapierBackend::for_sequence`]).
     sequence: SkillSequence,
     /// Where `sequence` differs from the interpretation.
@@ -205,6 +208,7 @@ impl<'a> RapierBackend<'a> {
             kitted: Vec::new(),
             strayed: BTreeSet::new(),
             inserting: None,
+            picked: HashMap::new(),
             sequence,
             reassigned: Vec::new(),
         }

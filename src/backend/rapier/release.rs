@@ -10,6 +10,9 @@ use crate::kinematics::pose_error;
 
 /// How far above the table a part taken off the assembly is let go, metres.
 const SET_DOWN: f64 = 5e-4;
+/// How much higher than where the hand took it a part never in its place is let go, metres: what
+/// turned in the hand since must not be pressed into the table.
+const LET_FALL: f64 = 0.003;
 /// How high above its place on the table a part is carried before it is lowered, metres.
 const ABOVE: f64 = 0.06;
 
@@ -215,20 +218,51 @@ impl RapierBackend<'_> {
             .get(k)
             .ok_or_else(|| Failure::Invalid(format!("{name} has no kitting pose")))?;
         let in_hand = self.flange_measured(arm).inverse() * seen;
-        // Taken off the assembly from its place: turned as it is in the hand. Never put in (left
-        // out while held) or never in its place: as it was kitted, which the hand reached when
-        // it took it (the perfume's spring and the BDU's end cap, stood up as on their parents,
-        // had the wrist on the table).
-        let turn = if from_place {
-            seen.rotation
-        } else {
-            slot.rotation
+        // Never put in (left out while held) or never in its place: the hand goes back to where
+        // it took the part, a little higher, whatever turned in the hand since (the perfume's
+        // spring and the BDU's end cap, stood up as on their parents, had the wrist on the table;
+        // the idler shaft, turned 9° in the hand by a stuck insertion, did so set down as kitted).
+        let down = match (from_place, self.picked.get(&k)) {
+            (false, Some(took)) => Translation3::new(0.0, 0.0, SET_DOWN + LET_FALL) * took,
+            // Taken off the assembly from its place: turned as it is in the hand.
+            _ => {
+                let turn = if from_place {
+                    seen.rotation
+                } else {
+                    slot.rotation
+                };
+                let rest = self
+                    .cell
+                    .put_back(&self.asm.parts[k], &slot, &turn, SET_DOWN);
+                rest * in_hand.inverse()
+            }
         };
-        let rest = self
-            .cell
-            .put_back(&self.asm.parts[k], &slot, &turn, SET_DOWN);
-        let above = Translation3::new(0.0, 0.0, ABOVE) * rest;
-        self.move_to(arm, &(above * in_hand.inverse()))?;
-        self.move_straight(arm, &(rest * in_hand.inverse()), SLOW)
+        let above = Translation3::new(0.0, 0.0, ABOVE) * down;
+        self.over_and_down(arm, &above, &down)
+    }
+
+    /// Moves the flange to `above` in a posture from which the straight move down to `down`
+    /// ends with the arm clear of the cell (judged 1 cm above `down`, without the part: the part
+    /// set down and the pads around it are on the table there), then down: the posture nearest
+    /// the arm's own after a long carry can have the wrist below the flange.
+    fn over_and_down(
+        &mut self,
+        arm: usize,
+        above: &Isometry3<f64>,
+        down: &Isometry3<f64>,
+    ) -> Result<(), Failure> {
+        let over = self.free_postures(arm, above, &[], None, super::drive::GOAL_BRANCHES)?;
+        let scene = self.collision_scene(arm, None);
+        let others: Vec<_> = self.arms.iter().map(|a| a.q).collect();
+        let near = Translation3::new(0.0, 0.0, 0.01) * down;
+        let clear_down = over.iter().copied().find(|q| {
+            self.ik_tracking(arm, &near, q)
+                .is_ok_and(|end| scene.world.check(arm, &end, &others, &[], &[]).is_ok())
+        });
+        match clear_down {
+            Some(q) => self.move_joints(arm, &q)?,
+            None => self.move_to(arm, above)?,
+        }
+        self.move_straight(arm, down, SLOW)
     }
 }

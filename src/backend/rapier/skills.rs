@@ -391,6 +391,7 @@ impl RapierBackend<'_> {
             }
             return Ok(());
         }
+        self.picked.insert(k, self.flange_commanded(arm));
         // The grasp as it is now: closing the pads centres the part between them.
         let now = self.world()?.pose(k).unwrap_or(pose);
         let in_hand = self.flange_measured(arm).inverse() * now;
