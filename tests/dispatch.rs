@@ -421,11 +421,11 @@ fn a_part_held_for_a_part_left_out_is_put_back_and_left_out_too() {
     assert_eq!(outcomes.len(), 7, "{outcomes:?}");
 }
 
-#[test]
-fn a_part_whose_insertion_fails_is_put_back_and_left_out() {
+/// The switch's good sequence with the pin's insertion run by `insert` (the rest symbolic):
+/// checks that the pin went back on the table (a removal Release under the insertion's number)
+/// and that the baton was still let go of; returns the report.
+fn pin_put_back(insert: Execute) -> flexasm::dispatch::Report {
     let (kb, g) = switch();
-    // The pin sticks on its way in: it goes back on the table (a removal Release under the
-    // insertion's number) and is left out, saying why; the baton is still let go of.
     let seq = good();
     flexasm::interpret::write(&kb, &g, &seq).unwrap();
     let mut commands = Vec::new();
@@ -434,9 +434,7 @@ fn a_part_whose_insertion_fails_is_put_back_and_left_out() {
         |c: &Command, b: &mut SymbolicBackend| {
             commands.push((c.index, c.kind, c.removal));
             if c.kind == SkillKind::Insert && c.part.as_deref() == Some("Pin:1") {
-                return Err(Failure::Collision(
-                    "Pin:1 is stuck 6.7 mm from its place".into(),
-                ));
+                return insert(c, b);
             }
             b.execute(c)
         },
@@ -455,6 +453,17 @@ fn a_part_whose_insertion_fails_is_put_back_and_left_out() {
             (6, SkillKind::Release, false),
         ]
     );
+    report
+}
+
+#[test]
+fn a_part_whose_insertion_fails_is_put_back_and_left_out() {
+    // The pin sticks on its way in: it is put back and left out, saying why.
+    let report = pin_put_back(|_, _| {
+        Err(Failure::Collision(
+            "Pin:1 is stuck 6.7 mm from its place".into(),
+        ))
+    });
     let pin = report.left_out.iter().find(|l| l.part == "Pin:1").unwrap();
     assert_eq!(pin.at, 4);
     assert!(
@@ -480,37 +489,13 @@ fn a_part_whose_insertion_fails_is_put_back_and_left_out() {
 
 #[test]
 fn a_part_an_insertion_did_not_bring_to_its_place_is_put_back_and_left_out() {
-    let (kb, g) = switch();
     // The pin's insertion runs, but the backend sees the pin short of its place, still held:
-    // it goes back on the table and is left out, saying what the backend saw.
-    let seq = good();
-    flexasm::interpret::write(&kb, &g, &seq).unwrap();
-    let mut commands = Vec::new();
-    let mut backend: Hooked<_> = Hooked(
-        SymbolicBackend::new(),
-        |c: &Command, b: &mut SymbolicBackend| {
-            commands.push((c.index, c.kind, c.removal));
-            let mut seen = b.execute(c)?;
-            if c.kind == SkillKind::Insert && c.part.as_deref() == Some("Pin:1") {
-                seen.placed.remove("Pin:1");
-            }
-            Ok(seen)
-        },
-    );
-    let report = dispatch(&kb, &g, &seq, &mut backend).unwrap();
-    drop(backend);
-    assert!(report.stop.is_none(), "{:?}", report.stop);
-    assert_eq!(
-        commands,
-        vec![
-            (1, SkillKind::Grasp, false),
-            (2, SkillKind::Insert, false),
-            (3, SkillKind::Grasp, false),
-            (4, SkillKind::Insert, false),
-            (4, SkillKind::Release, true),
-            (6, SkillKind::Release, false),
-        ]
-    );
+    // it is put back and left out, saying what the backend saw.
+    let report = pin_put_back(|c, b| {
+        let mut seen = b.execute(c)?;
+        seen.placed.remove("Pin:1");
+        Ok(seen)
+    });
     let pin = report.left_out.iter().find(|l| l.part == "Pin:1").unwrap();
     assert_eq!(
         (pin.at, pin.why.as_str()),

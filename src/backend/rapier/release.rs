@@ -173,7 +173,7 @@ impl RapierBackend<'_> {
     /// Takes held part `k` off the assembly: out of its parent the way it went in (clear of
     /// the bounding boxes; also where its insertion failed part-way), then over the place it was
     /// kitted and down onto the table, turned as it is in the hand (a part never in its place:
-    /// as it was kitted). It is no longer inserted, linked or placed.
+    /// by the hand as it took it). It is no longer inserted, linked or placed.
     fn put_back(&mut self, arm: usize, k: usize) -> Result<(), Failure> {
         if let Some((_, joint)) = self.links.remove(&k) {
             self.world()?.detach(joint);
