@@ -162,6 +162,28 @@ fn shape(s: &Shape) -> Option<(SharedShape, Isometry3<f64>)> {
     }
 }
 
+/// Whether `a` and `b` are the same mesh file read the same way (scale, placement in the part
+/// frame): their dynamic shapes are the same.
+fn same_mesh(a: &Shape, b: &Shape) -> bool {
+    match (a, b) {
+        (
+            Shape::Mesh {
+                file: fa,
+                scale: sa,
+                pose: pa,
+                ..
+            },
+            Shape::Mesh {
+                file: fb,
+                scale: sb,
+                pose: pb,
+                ..
+            },
+        ) => fa == fb && sa == sb && pa == pb,
+        _ => false,
+    }
+}
+
 /// Penetration (m) beyond which two parts' convex decompositions count as overlapping:
 /// more than the decomposition's own inflation (about a voxel), less than a filled hole.
 const OVERLAP: f64 = 2e-3;
@@ -256,11 +278,19 @@ impl CellWorld {
                 .insert_with_parent(c, pedestal, &mut world.bodies);
         }
         let mut bodies = Vec::new();
-        // Each part's dynamic shape once (a convex decomposition is costly).
-        let dynamic: Vec<Option<(SharedShape, Isometry3<f64>)>> = asm
-            .parts
-            .iter()
-            .map(|p| p.shape.as_ref().and_then(shape))
+        // Each part's dynamic shape once, and once per mesh file that several parts are made
+        // of (a convex decomposition is costly: the WRS unit's nine M4 screws share one).
+        let mut made: Vec<(&Shape, Option<(SharedShape, Isometry3<f64>)>)> = Vec::new();
+        let dynamic: Vec<Option<(SharedShape, Isometry3<f64>)>> = (asm.parts.iter())
+            .map(|p| {
+                let s = p.shape.as_ref()?;
+                if let Some((_, d)) = made.iter().find(|(m, _)| same_mesh(m, s)) {
+                    return d.clone();
+                }
+                let d = shape(s);
+                made.push((s, d.clone()));
+                d
+            })
             .collect();
         for (k, p) in asm.parts.iter().enumerate() {
             let Some((collider, local)) = dynamic[k].clone() else {
