@@ -105,7 +105,7 @@ fn vector(p: &Point3<f64>) -> Vector {
 }
 
 /// The dynamic collision shape of a part, in its part frame.
-fn shape(s: &Shape) -> Option<(SharedShape, Isometry3<f64>)> {
+fn shape(s: &Shape) -> Option<Dynamic> {
     match s {
         Shape::Box { size, pose } => Some((
             SharedShape::cuboid(
@@ -161,6 +161,9 @@ fn shape(s: &Shape) -> Option<(SharedShape, Isometry3<f64>)> {
         }
     }
 }
+
+/// A part's dynamic collision shape and its placement in the part frame.
+type Dynamic = (SharedShape, Isometry3<f64>);
 
 /// Whether `a` and `b` are the same mesh file read the same way (scale, placement in the part
 /// frame): their dynamic shapes are the same.
@@ -280,8 +283,8 @@ impl CellWorld {
         let mut bodies = Vec::new();
         // Each part's dynamic shape once, and once per mesh file that several parts are made
         // of (a convex decomposition is costly: the WRS unit's nine M4 screws share one).
-        let mut made: Vec<(&Shape, Option<(SharedShape, Isometry3<f64>)>)> = Vec::new();
-        let dynamic: Vec<Option<(SharedShape, Isometry3<f64>)>> = (asm.parts.iter())
+        let mut made: Vec<(&Shape, Option<Dynamic>)> = Vec::new();
+        let dynamic: Vec<Option<Dynamic>> = (asm.parts.iter())
             .map(|p| {
                 let s = p.shape.as_ref()?;
                 if let Some((_, d)) = made.iter().find(|(m, _)| same_mesh(m, s)) {
