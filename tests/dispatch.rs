@@ -365,6 +365,30 @@ fn a_part_that_cannot_be_taken_is_left_out_and_the_rest_goes_on() {
     }
 }
 
+/// Writes `seq` and dispatches it on the symbolic backend with every command run by `hook`;
+/// checks that the run did not stop and returns the report with the commands sent (index,
+/// kind, removal).
+fn recorded(
+    kb: &KnowledgeBase,
+    g: &oxigraph::model::NamedNode,
+    seq: &SkillSequence,
+    mut hook: impl FnMut(&Command, &mut SymbolicBackend) -> Result<Observation, Failure>,
+) -> (flexasm::dispatch::Report, Vec<(usize, SkillKind, bool)>) {
+    flexasm::interpret::write(kb, g, seq).unwrap();
+    let mut commands = Vec::new();
+    let mut backend = Hooked(
+        SymbolicBackend::new(),
+        |c: &Command, b: &mut SymbolicBackend| {
+            commands.push((c.index, c.kind, c.removal));
+            hook(c, b)
+        },
+    );
+    let report = dispatch(kb, g, seq, &mut backend).unwrap();
+    drop(backend);
+    assert!(report.stop.is_none(), "{:?}", report.stop);
+    (report, commands)
+}
+
 #[test]
 fn a_part_held_for_a_part_left_out_is_put_back_and_left_out_too() {
     let (kb, g) = switch();
@@ -378,21 +402,12 @@ fn a_part_held_for_a_part_left_out_is_put_back_and_left_out_too() {
         skill(5, SkillKind::Release, 1, Some("Pin:1"), None),
         skill(6, SkillKind::Release, 0, Some("Baton:1"), None),
     ]);
-    flexasm::interpret::write(&kb, &g, &seq).unwrap();
-    let mut commands = Vec::new();
-    let mut backend: Hooked<_> = Hooked(
-        SymbolicBackend::new(),
-        |c: &Command, b: &mut SymbolicBackend| {
-            commands.push((c.index, c.kind, c.removal));
-            if c.kind == SkillKind::Grasp && c.part.as_deref() == Some("Baton:1") {
-                return Err(Failure::Unreachable("Baton:1 is out of reach".into()));
-            }
-            b.execute(c)
-        },
-    );
-    let report = dispatch(&kb, &g, &seq, &mut backend).unwrap();
-    drop(backend);
-    assert!(report.stop.is_none(), "{:?}", report.stop);
+    let (report, commands) = recorded(&kb, &g, &seq, |c, b| {
+        if c.kind == SkillKind::Grasp && c.part.as_deref() == Some("Baton:1") {
+            return Err(Failure::Unreachable("Baton:1 is out of reach".into()));
+        }
+        b.execute(c)
+    });
     assert_eq!(
         commands,
         vec![
@@ -426,22 +441,12 @@ fn a_part_held_for_a_part_left_out_is_put_back_and_left_out_too() {
 /// and that the baton was still let go of; returns the report.
 fn pin_put_back(insert: Execute) -> flexasm::dispatch::Report {
     let (kb, g) = switch();
-    let seq = good();
-    flexasm::interpret::write(&kb, &g, &seq).unwrap();
-    let mut commands = Vec::new();
-    let mut backend: Hooked<_> = Hooked(
-        SymbolicBackend::new(),
-        |c: &Command, b: &mut SymbolicBackend| {
-            commands.push((c.index, c.kind, c.removal));
-            if c.kind == SkillKind::Insert && c.part.as_deref() == Some("Pin:1") {
-                return insert(c, b);
-            }
-            b.execute(c)
-        },
-    );
-    let report = dispatch(&kb, &g, &seq, &mut backend).unwrap();
-    drop(backend);
-    assert!(report.stop.is_none(), "{:?}", report.stop);
+    let (report, commands) = recorded(&kb, &g, &good(), |c, b| {
+        if c.kind == SkillKind::Insert && c.part.as_deref() == Some("Pin:1") {
+            return insert(c, b);
+        }
+        b.execute(c)
+    });
     assert_eq!(
         commands,
         vec![
