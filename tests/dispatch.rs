@@ -11,8 +11,14 @@ use flexasm::interpret::{checks, Cell, Skill, SkillKind, SkillSequence};
 use flexasm::KnowledgeBase;
 
 fn switch() -> (KnowledgeBase, oxigraph::model::NamedNode) {
+    planned("switch")
+}
+
+/// A thesis fixture imported and planned.
+fn planned(fixture: &str) -> (KnowledgeBase, oxigraph::model::NamedNode) {
     let kb = KnowledgeBase::new().unwrap();
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/thesis/switch.json");
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("fixtures/thesis/{fixture}.json"));
     let s = import_path(&kb, &path, false).unwrap();
     let g = kb.resolve_assembly(&s.graph).unwrap();
     flexasm::plan::plan_assembly(&kb, &g).unwrap();
@@ -510,4 +516,91 @@ fn a_part_an_insertion_did_not_bring_to_its_place_is_put_back_and_left_out() {
              predicted placed); it was put back on the table"
         )
     );
+}
+
+/// The perfume's spring put onto its straw held in the air by the right arm, then into the
+/// bottle with it: skills 1–6 as the plan has them, the straw let go of at `release_at`.
+fn spring_on_straw(release_at: usize) -> SkillSequence {
+    let mut skills = vec![
+        skill(1, SkillKind::Grasp, 0, Some("Spring:1"), None),
+        skill(2, SkillKind::Grasp, 1, Some("Straw:1"), None),
+        skill(3, SkillKind::Insert, 0, Some("Spring:1"), Some("Straw:1")),
+        skill(5, SkillKind::Insert, 0, Some("Spring:1"), Some("Bottle:1")),
+        skill(6, SkillKind::Release, 0, Some("Spring:1"), None),
+    ];
+    let at = (skills.iter().position(|s| s.index > release_at)).unwrap_or(skills.len());
+    skills.insert(
+        at,
+        skill(release_at, SkillKind::Release, 1, Some("Straw:1"), None),
+    );
+    sequence(skills)
+}
+
+#[test]
+fn a_part_held_in_the_air_for_a_part_left_out_is_put_back_not_dropped() {
+    let (kb, g) = planned("perfume");
+    // The spring sticks on its way onto the straw and is put back: letting go of the straw,
+    // which nothing has put in place, would drop it; it is put back on the table too.
+    let (report, commands) = recorded(&kb, &g, &spring_on_straw(7), |c, b| {
+        if c.kind == SkillKind::Insert && c.onto.as_deref() == Some("Straw:1") {
+            return Err(Failure::Collision("Spring:1 is stuck on Straw:1".into()));
+        }
+        b.execute(c)
+    });
+    assert_eq!(
+        commands,
+        vec![
+            (1, SkillKind::Grasp, false),
+            (2, SkillKind::Grasp, false),
+            (3, SkillKind::Insert, false),
+            (3, SkillKind::Release, true),
+            (7, SkillKind::Release, true),
+        ]
+    );
+    let left: Vec<(&str, usize)> = (report.left_out.iter())
+        .map(|l| (l.part.as_str(), l.at))
+        .collect();
+    assert_eq!(left, vec![("Spring:1", 3), ("Straw:1", 7)]);
+    assert!(
+        report.left_out[1]
+            .why
+            .starts_with("it was to go in with Spring:1, which was left out;"),
+        "{}",
+        report.left_out[1].why
+    );
+}
+
+#[test]
+fn a_part_let_go_of_in_the_air_that_drops_out_of_the_part_on_it_is_left_out() {
+    let (kb, g) = planned("perfume");
+    // The right arm lets go of the straw before the spring goes into the bottle (as a blocked
+    // insertion has it do): the backend sees the straw no longer in the spring.
+    let off = ("Spring:1".to_string(), "Straw:1".to_string());
+    let mut dropped = false;
+    let (report, commands) = recorded(&kb, &g, &spring_on_straw(4), |c, b| {
+        let mut seen = b.execute(c)?;
+        dropped |= c.kind == SkillKind::Release && c.part.as_deref() == Some("Straw:1");
+        if dropped {
+            seen.attached.remove(&off);
+        }
+        Ok(seen)
+    });
+    assert_eq!(commands.len(), 6, "the rest goes on: {commands:?}");
+    let straw = report
+        .left_out
+        .iter()
+        .find(|l| l.part == "Straw:1")
+        .unwrap();
+    assert_eq!(straw.at, 4);
+    assert!(
+        straw
+            .why
+            .starts_with("let go of in the air, it dropped out of Spring:1"),
+        "{}",
+        straw.why
+    );
+    assert_eq!(report.left_out.len(), 1, "{:?}", report.left_out);
+    // Without the drop, the same plan leaves nothing out.
+    let (report, _) = recorded(&kb, &g, &spring_on_straw(4), |c, b| b.execute(c));
+    assert!(report.left_out.is_empty(), "{:?}", report.left_out);
 }

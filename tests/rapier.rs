@@ -162,8 +162,15 @@ fn a_part_stuck_on_its_way_in_is_put_back_on_the_table_and_the_run_goes_on() {
     // Set down where it was kitted (metres and radians).
     let (m, rad) = report.records[at].pose_error.unwrap();
     assert!(m < 5e-3 && rad.to_degrees() < 2.0, "{m} m, {rad} rad");
+    // Before that, the straw: let go of in the air so the spring's insertion had room, it
+    // dropped out of the spring (a plain insertion: nothing secures the two), and is left out.
     let out: Vec<&str> = report.left_out.iter().map(|l| l.part.as_str()).collect();
-    assert_eq!(out, ["Spring:1", "Top:1", "Brace:1"]);
+    assert_eq!(out, ["Straw:1", "Spring:1", "Top:1", "Brace:1"]);
+    let straw = &report.left_out[0].why;
+    assert!(
+        straw.starts_with("let go of in the air, it dropped out of Spring:1"),
+        "{straw}"
+    );
 }
 
 #[test]

@@ -188,6 +188,25 @@ fn put_back(insertion: &Skill) -> Option<Skill> {
     })
 }
 
+/// Whether `part` stays where an arm lets go of it, as `now` predicts: it is in place, or
+/// attached to a part (in place, or held).
+fn rests(now: &Predicted, part: &str) -> bool {
+    now.placed.contains(part) || now.attached.iter().any(|(a, _)| a == part)
+}
+
+/// The part left out that was to be put onto `part` in `seq` (and so carry it in with it, as
+/// the perfume's spring carries its straw into the bottle).
+fn carrier<'a>(seq: &SkillSequence, part: &str, left_out: &'a [LeftOut]) -> Option<&'a str> {
+    left_out
+        .iter()
+        .find(|l| {
+            seq.skills
+                .iter()
+                .any(|s| s.moved() == Some(l.part.as_str()) && s.onto() == Some(part))
+        })
+        .map(|l| l.part.as_str())
+}
+
 /// Runs `seq` on `backend`, logging every skill into the store. A backend slip (a part lost
 /// from the gripper) is recovered from up to [`MAX_RETRIES`] times by re-planning the rest
 /// from the observed state (`recovery`); a skill blocked by the arm holding its parent has
@@ -196,7 +215,9 @@ fn put_back(insertion: &Skill) -> Option<Skill> {
 /// of the plan goes on (a later skill that needed it fails its precondition and stops the run),
 /// and so is a part to go onto it (one already held is put back on the table first), a part
 /// whose insertion fails otherwise than by a slip (put back on the table, out the way it was
-/// going in, `put_back`), and a part that does not stay where a Release lets go of it;
+/// going in, `put_back`), a part held in the air that nothing put in place by its Release
+/// (put back: letting go would drop it), and a part that does not stay where a Release lets
+/// go of it;
 /// any other failure (a put-back or a Release that fails, a slip past the retries) stops the
 /// run.
 pub fn dispatch(
@@ -292,6 +313,28 @@ pub fn dispatch(
             ));
             continue;
         }
+        // A part about to be let go of that nothing has put in place or onto anything, and
+        // nothing is on (the perfume's straw, held in the air for its spring, which was put
+        // back): the hand would drop it. It goes back on the table instead and is left out.
+        if let (SkillKind::Release, false, Some(part), None) =
+            (skill.kind, skill.removal, skill.moved(), &putting_back)
+        {
+            let removal = Skill {
+                removal: true,
+                ..skill.clone()
+            };
+            // The removal's precondition: the arm holds it, and nothing is attached to it.
+            let here = world.predicted(kb, &[part])?;
+            if !rests(&here, part) && world.precondition(kb, &removal)?.is_none() {
+                let why = match carrier(seq, part, &left_out) {
+                    Some(c) => format!("it was to go in with {c}, which was left out; letting go of it where it is held would drop it, so it was put back on the table"),
+                    None => "nothing had put it in place; letting go of it where it is held would drop it, so it was put back on the table".to_string(),
+                };
+                putting_back = Some((skill.index, part.to_string(), why));
+                queue.push_front(removal);
+                continue;
+            }
+        }
         if let Some(failed) = world.precondition(kb, skill)? {
             stop = Some(stopped(failed));
             break;
@@ -379,9 +422,19 @@ pub fn dispatch(
                 putting_back = Some((at, part, why));
             }
         }
+        // A part let go of in the air, hanging from what was put onto it (the perfume's straw
+        // from its spring, once the other arm's insertion needed the room): whether those are
+        // still on it says whether it stayed.
+        let hanging = match (skill.kind, skill.removal, skill.moved()) {
+            (SkillKind::Release, false, Some(p)) if !rests(&world.predicted(kb, &[p])?, p) => {
+                world.attached_to(kb, p)?
+            }
+            _ => Vec::new(),
+        };
         let about: Vec<&str> = [skill.moved(), skill.onto()]
             .into_iter()
             .flatten()
+            .chain(hanging.iter().map(String::as_str))
             .collect();
         let predicted = world.predicted(kb, &about)?;
         if let Some(mismatch) = compare(&predicted, &observed) {
@@ -426,7 +479,7 @@ enum Missed {
 
 /// Whether the mismatch `seen` after `skill` leaves its part out rather than stopping the run:
 /// a part let go of that did not stay (nothing secures it yet, as the plan lets go before its
-/// screw) is lost; one an insertion did not bring to its place, or did not seat on what it went
+/// screw), or that dropped out of a part on it (let go of in the air), is lost; one an insertion did not bring to its place, or did not seat on what it went
 /// onto (the BDU's idler pulley on its shaft held in the air, 1.4 mm off), is put back on the
 /// table where the arm still holds it (the BDU's end cap on a shaft the part-pose noise had off
 /// its line), else (a screw let go of) lost.
@@ -439,12 +492,21 @@ fn missed(
     let part = skill.moved().filter(|_| !skill.removal)?;
     let placed_not = predicted.placed.contains(part) && !observed.placed.contains(part);
     let attached = |pairs: &BTreeSet<(String, String)>| pairs.iter().any(|(a, _)| a == part);
-    let off = placed_not || (attached(&predicted.attached) && !attached(&observed.attached));
+    // Or come off a part it hung from (compared only for a part let go of in the air).
+    let came_off = (predicted.attached.iter())
+        .find(|pair| pair.1 == part && !observed.attached.contains(*pair))
+        .map(|pair| pair.0.as_str());
+    let off = placed_not
+        || came_off.is_some()
+        || (attached(&predicted.attached) && !attached(&observed.attached));
     let arm = skill.arm_name.as_deref().unwrap_or_default();
     match skill.kind {
-        SkillKind::Release if off => Some(Missed::Lost(format!(
-            "it did not stay where it was let go, nothing securing it yet ({seen})"
-        ))),
+        SkillKind::Release if off => Some(Missed::Lost(match came_off {
+            Some(c) => format!(
+                "let go of in the air, it dropped out of {c}, which was on it, nothing securing the two ({seen})"
+            ),
+            None => format!("it did not stay where it was let go, nothing securing it yet ({seen})"),
+        })),
         SkillKind::Insert | SkillKind::Screw | SkillKind::Shift if off => {
             let why = format!("it did not reach its place ({seen})");
             let held = observed.holding.get(arm).cloned().flatten().as_deref() == Some(part);

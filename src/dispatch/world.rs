@@ -402,6 +402,28 @@ impl World {
         Ok(p)
     }
 
+    /// The parts attached to part `part` (by name): what was put onto it.
+    pub fn attached_to(&self, kb: &KnowledgeBase, part: &str) -> Result<Vec<String>> {
+        let Some(iri) = self.parts.get(part) else {
+            return Ok(Vec::new());
+        };
+        let names = self.name_of();
+        let g = GraphName::NamedNode(self.graph.clone());
+        let mut out = Vec::new();
+        for q in kb.store().quads_for_pattern(
+            None,
+            Some(fa::ATTACHED_TO),
+            Some(iri.as_ref().into()),
+            Some(g.as_ref()),
+        ) {
+            if let oxigraph::model::NamedOrBlankNode::NamedNode(n) = q?.subject {
+                out.extend(names.get(n.as_str()).map(|s| s.to_string()));
+            }
+        }
+        out.sort();
+        Ok(out)
+    }
+
     /// The world state as sentences, for failure reports.
     pub fn facts(&self, kb: &KnowledgeBase) -> Result<Vec<String>> {
         Ok(self

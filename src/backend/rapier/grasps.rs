@@ -396,7 +396,7 @@ impl RapierBackend<'_> {
         // from the arm's base (reaching out, not back towards itself).
         let base = self.arms[arm].base.translation.vector;
         let outward = |f: &PartFrames| naturalness(&final_pose, f, &base);
-        let candidates: Vec<PartFrames> = (all.into_iter())
+        let candidates: Vec<PartFrames> = (all.iter().copied())
             .filter(from_above)
             .map(|g| frames.with_grasp(g))
             .filter(now)
@@ -440,11 +440,25 @@ impl RapierBackend<'_> {
         let chosen = best(self).or_else(|| self.with_other_arm_gone(arm, best));
         match (chosen, candidates.first()) {
             (Some(f), _) => Ok(f),
-            // None even reachable where it lies.
-            (None, None) => Err(Failure::Unreachable(format!(
-                "no grasp of {} ({} tried) reaches it where it lies from above, collision-free",
-                p.name, tried
-            ))),
+            // None even reachable where it lies; say so only where some grasp would put it in
+            // place (the BDU's set screws have none that keeps the hand off the plate next to
+            // their hub, however they lie).
+            (None, None) => {
+                let mut frames_of = all.iter().map(|g| frames.with_grasp(*g));
+                if frames_of.any(|f| self.fits_alone(arm, k, &f)) {
+                    return Err(Failure::Unreachable(format!(
+                        "no grasp of {} ({} tried) reaches it where it lies from above, collision-free",
+                        p.name, tried
+                    )));
+                }
+                let why = (all.first())
+                    .and_then(|g| self.misfit(arm, k, &frames.with_grasp(*g)))
+                    .map_or_else(String::new, |m| m.why);
+                Err(Failure::Unreachable(format!(
+                    "no grasp of {} ({} tried) lets the {} arm put it in place, however it lies (the first: {why})",
+                    p.name, tried, self.arms[arm].name
+                )))
+            }
             (None, Some(f)) => {
                 // Why the first fails with the other arm gone: what no letting go mends.
                 let why = self.with_other_arm_gone(arm, |b| {
