@@ -246,6 +246,21 @@ fn the_scene_gives_each_part_its_grasp_in_the_part_frame() {
         );
         assert!((r.center_of_mass - p.center_of_mass).norm() < 1e-12);
     }
+    // Delivered attached: every pre-satisfied relation's parts, in whichever snapshot brings
+    // them in (the hub's set screw in the first, the idler pulley's flange and set screws in
+    // the third).
+    let pair = |c: &str, p: &str| (c.to_string(), p.to_string());
+    let delivered: Vec<(String, String)> = scene.attached.iter().cloned().collect();
+    assert_eq!(
+        delivered,
+        vec![
+            pair("37d-gearmotor-50-70Shaft:1", "37d-gearmotor-50-70:1"),
+            pair("M4x10p3:1", "MBRAC60-2-10_p1:1"),
+            pair("M4x10p3:2", "MBRAC60-2-10_p1:1"),
+            pair("MBRAC60-2-10_p2:1", "MBRAC60-2-10_p1:1"),
+            pair("MSSFS3-6:1", "MBRFA30-2-P6_35:1"),
+        ]
+    );
 }
 
 /// A backend whose right arm cannot insert while the left arm still holds the part it goes
