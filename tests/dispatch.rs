@@ -619,3 +619,42 @@ fn a_part_let_go_of_in_the_air_that_drops_out_of_the_part_on_it_is_left_out() {
     let (report, _) = recorded(&kb, &g, &spring_on_straw(4), |c, b| b.execute(c));
     assert!(report.left_out.is_empty(), "{:?}", report.left_out);
 }
+
+#[test]
+fn a_part_lost_from_the_hand_before_its_put_back_is_taken_again_and_put_back() {
+    let (kb, g) = switch();
+    // The pin sticks on its way in; when the arm is to put it back, it is no longer in the hand
+    // (a slip): the dispatcher has it taken again from where it lies, then put back.
+    let mut slipped = false;
+    let (report, commands) = recorded(&kb, &g, &good(), |c, b| {
+        if c.kind == SkillKind::Insert && c.part.as_deref() == Some("Pin:1") {
+            return Err(Failure::Collision("Pin:1 is stuck".into()));
+        }
+        if c.kind == SkillKind::Release && c.removal && !slipped {
+            slipped = true;
+            b.execute(&Command {
+                removal: false,
+                ..c.clone()
+            })?;
+            return Err(Failure::Slip("Pin:1 is no longer in the hand".into()));
+        }
+        b.execute(c)
+    });
+    assert_eq!(
+        commands,
+        vec![
+            (1, SkillKind::Grasp, false),
+            (2, SkillKind::Insert, false),
+            (3, SkillKind::Grasp, false),
+            (4, SkillKind::Insert, false),
+            (4, SkillKind::Release, true),
+            (4, SkillKind::Grasp, false),
+            (4, SkillKind::Release, true),
+            (6, SkillKind::Release, false),
+        ]
+    );
+    let out: Vec<(&str, usize)> = (report.left_out.iter())
+        .map(|l| (l.part.as_str(), l.at))
+        .collect();
+    assert_eq!(out, vec![("Pin:1", 4)]);
+}

@@ -115,28 +115,28 @@ pub const NOT_DONE: &str = "not done";
 /// Slips recovered from per run before dispatching stops.
 pub const MAX_RETRIES: usize = 3;
 
-/// The skills that recover from a slip in `failed`, in order: for a skill that moves a held
-/// part, a Release in the world model (applied, not executed: the part already fell) and a
-/// Grasp of the part from where it lies; then `failed` itself. A failed Grasp is just tried
-/// again.
-fn recovery(failed: &Skill) -> Vec<Skill> {
+/// The skills that recover from a slip in `failed`: for a skill that moves a held part, a
+/// Release to apply in the world model (not executed: the part already fell), then a Grasp of
+/// the part from where it lies and `failed` itself, to run. A failed Grasp is just tried again.
+fn recovery(failed: &Skill) -> (Option<Skill>, Vec<Skill>) {
     let Some(part) = failed.moved() else {
-        return vec![failed.clone()];
+        return (None, vec![failed.clone()]);
     };
     if failed.kind == SkillKind::Grasp {
-        return vec![failed.clone()];
+        return (None, vec![failed.clone()]);
     }
+    // Plain ones, also after a put-back (a removal Release) that found the part gone.
     let with = |kind: SkillKind| Skill {
         kind,
         target: Some(part.to_string()),
         other: None,
+        removal: false,
         ..failed.clone()
     };
-    vec![
-        with(SkillKind::Release),
-        with(SkillKind::Grasp),
-        failed.clone(),
-    ]
+    (
+        Some(with(SkillKind::Release)),
+        vec![with(SkillKind::Grasp), failed.clone()],
+    )
 }
 
 /// The plan's Release of `part` by `arm`, taken out of `queue` to be done now: that arm,
@@ -307,6 +307,11 @@ pub fn dispatch(
             .map(|i| &left_out[i])
         {
             let (part, at, why) = (&l.part, l.at, &l.why);
+            // A put-back of a part left out otherwise meanwhile (lost on the way, not taken
+            // again) is over.
+            if putting_back.as_ref().is_some_and(|(_, p, _)| p == part) {
+                putting_back = None;
+            }
             records.push(record(
                 clock,
                 format!("{NOT_DONE}: {part} left out at skill {at}: {why}"),
@@ -347,10 +352,8 @@ pub fn dispatch(
                     retries += 1;
                     // Re-plan from the observed state: the part is wherever it fell, the arm is
                     // empty; grasp it again, then do what failed.
-                    let (lets_go, redo): (Vec<Skill>, Vec<Skill>) = recovery(skill)
-                        .into_iter()
-                        .partition(|s| s.kind == SkillKind::Release);
-                    for s in &lets_go {
+                    let (lets_go, redo) = recovery(skill);
+                    if let Some(s) = &lets_go {
                         world.apply_effect(kb, s)?;
                     }
                     for s in redo.into_iter().rev() {

@@ -24,9 +24,12 @@ impl RapierBackend<'_> {
         let part = self.world()?.held(arm);
         match (removal, part) {
             (true, Some(k)) => self.put_back(arm, k)?,
+            // The dispatcher has the arm holding the part (its precondition): it was lost from
+            // the hand since, as by a slip (a screw whose turn found no path, knocked out of the
+            // pads); it is picked up from where it lies and put back then.
             (true, None) => {
-                return Err(Failure::Invalid(format!(
-                    "the {} arm holds nothing to take off the assembly",
+                return Err(Failure::Slip(format!(
+                    "the {} arm no longer holds the part it was to put back on the table",
                     self.arms[arm].name
                 )))
             }
