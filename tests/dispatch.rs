@@ -658,3 +658,36 @@ fn a_part_lost_from_the_hand_before_its_put_back_is_taken_again_and_put_back() {
         .collect();
     assert_eq!(out, vec![("Pin:1", 4)]);
 }
+
+#[test]
+fn a_part_put_back_takes_the_parts_delivered_in_it_along() {
+    let (kb, g) = planned("bdu");
+    // The idler pulley comes with its flange and two set screws in it (pre-satisfied relations):
+    // attached to it, yet they do not keep it from being put back when its insertion fails.
+    let (pulley, shaft) = ("MBRAC60-2-10_p1:1", "SSFHRT10-75-M4-FC55-G20_s:1");
+    let seq = sequence(vec![
+        skill(1, SkillKind::Grasp, 1, Some(shaft), None),
+        skill(2, SkillKind::Grasp, 0, Some(pulley), None),
+        skill(3, SkillKind::Insert, 0, Some(pulley), Some(shaft)),
+        skill(4, SkillKind::Release, 0, Some(pulley), None),
+    ]);
+    let (report, commands) = recorded(&kb, &g, &seq, |c, b| {
+        if c.kind == SkillKind::Insert {
+            return Err(Failure::Collision(format!("{pulley} is stuck")));
+        }
+        b.execute(c)
+    });
+    assert_eq!(
+        commands,
+        vec![
+            (1, SkillKind::Grasp, false),
+            (2, SkillKind::Grasp, false),
+            (3, SkillKind::Insert, false),
+            (3, SkillKind::Release, true),
+        ]
+    );
+    let out: Vec<(&str, usize)> = (report.left_out.iter())
+        .map(|l| (l.part.as_str(), l.at))
+        .collect();
+    assert_eq!(out, vec![(pulley, 3)]);
+}
