@@ -157,4 +157,12 @@ fn a_ur5_holds_under_gravity_and_follows_its_motors() {
         t < 1e-3 && r < 1f64.to_radians(),
         "tracking error {t} m, {r} rad"
     );
+    // The joints read back (what the collision monitor checks) are where the flange is.
+    let q = w.joints(arm).unwrap();
+    let (t, r) = pose_error(&w.flange(arm).unwrap(), &(base * Ur::UR5.forward(&q)));
+    assert!(
+        t < 1e-4 && r < 0.01f64.to_radians(),
+        "{q:?}: {t} m, {r} rad"
+    );
+    assert!((0..6).all(|i| (q[i] - target[i]).abs() < 0.01), "{q:?}");
 }

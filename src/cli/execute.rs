@@ -206,6 +206,9 @@ pub fn render(r: &ExecutionReport) -> String {
     for f in &r.findings {
         out.push_str(&format!("finding: {f}\n"));
     }
+    for c in &r.collisions {
+        out.push_str(&format!("collision in physics: {c}\n"));
+    }
     if let Some(stop) = &r.stop {
         out.push_str(&format!("stopped: {stop}\n"));
     }

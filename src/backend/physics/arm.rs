@@ -133,6 +133,18 @@ impl CellWorld {
         Some(from_pose(self.world.bodies.get(a.links[5])?.position()))
     }
 
+    /// The configuration of arm `arm` as the physics has it (its joints' angles, which trail
+    /// the motor targets): what the collision monitor checks.
+    pub fn joints(&self, arm: usize) -> Option<Joints> {
+        let a = self.arms.get(arm)?;
+        let mut q = a.q0;
+        for (i, joint) in a.joints.iter().enumerate() {
+            let (mb, link) = self.world.multibody_joints.get(*joint)?;
+            q[i] += f64::from(mb.link(link)?.joint.coords()[3]);
+        }
+        Some(q)
+    }
+
     /// The arms added so far.
     pub fn arms(&self) -> &[ArmBodies] {
         &self.arms

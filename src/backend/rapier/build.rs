@@ -7,7 +7,9 @@ use std::collections::HashMap;
 use nalgebra::Translation3;
 use rand::Rng;
 
+use super::monitor::Monitor;
 use super::{RapierBackend, Replay};
+use crate::backend::motion::CollisionWorld;
 use crate::backend::physics::CellWorld;
 use crate::backend::{Failure, Scene};
 
@@ -76,6 +78,12 @@ impl RapierBackend<'_> {
         }
         self.replay = Replay::new(world.body_names(asm), self.options.frame_rate);
         self.world = Some(world);
+        self.monitor = Some(Monitor::new(CollisionWorld {
+            arms: self.arm_models(0, None),
+            obstacles: self.cell_obstacles(),
+            margin: 0.0,
+        }));
+        self.skill = 0;
         self.outcomes.clear();
         self.findings = self.crowded.clone();
         let reach = self.reassigned.iter().map(|r| format!("arm by reach: {r}"));

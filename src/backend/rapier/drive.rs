@@ -55,6 +55,10 @@ impl RapierBackend<'_> {
         }
         world.run(DT);
         let t = world.time();
+        if let (Some(m), Some(w)) = (&mut self.monitor, &self.world) {
+            let q: Vec<Joints> = (0..self.arms.len()).filter_map(|i| w.joints(i)).collect();
+            m.step(&q, t, self.skill);
+        }
         if self.replay.due(t) {
             let poses = self
                 .world

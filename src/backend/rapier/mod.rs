@@ -15,6 +15,7 @@ mod build;
 mod drive;
 mod goals;
 mod grasps;
+mod monitor;
 mod partners;
 mod release;
 pub mod report;
@@ -159,6 +160,10 @@ pub struct RapierBackend<'a> {
     sequence: SkillSequence,
     /// Where `sequence` differs from the interpretation.
     reassigned: Vec<super::reach::Reassignment>,
+    /// Arm collisions checked in the physics (built with the cell).
+    monitor: Option<monitor::Monitor>,
+    /// The skill running (1-based; 0 before the first), for the monitor's report.
+    skill: usize,
 }
 
 impl<'a> RapierBackend<'a> {
@@ -211,6 +216,8 @@ impl<'a> RapierBackend<'a> {
             picked: HashMap::new(),
             sequence,
             reassigned: Vec::new(),
+            monitor: None,
+            skill: 0,
         }
     }
 
@@ -310,6 +317,9 @@ impl<'a> RapierBackend<'a> {
         };
         let not_done = listed(crate::dispatch::NOT_DONE);
         let sim = self.sim_time();
+        let collisions = (self.monitor.as_ref())
+            .map(|m| m.report(crate::backend::physics::DT))
+            .unwrap_or_default();
         ExecutionReport {
             format: "flexasm-execution/1",
             assembly: self.asm.name.clone(),
@@ -322,7 +332,7 @@ impl<'a> RapierBackend<'a> {
             },
             complete: run.stop.is_none() && run.left_out.is_empty(),
             stop: run.stop.as_ref().map(|s| s.to_string()),
-            assembled: parts.iter().all(|p| p.within_tolerance),
+            assembled: parts.iter().all(|p| p.within_tolerance) && collisions.is_empty(),
             sim_seconds: sim,
             wall_seconds: wall,
             setup_seconds: self.setup_seconds,
@@ -352,6 +362,7 @@ impl<'a> RapierBackend<'a> {
             parts_within_tolerance: parts.iter().filter(|p| p.within_tolerance).count(),
             parts,
             findings: self.findings.clone(),
+            collisions,
         }
     }
 
@@ -542,6 +553,7 @@ impl ExecutionBackend for RapierBackend<'_> {
     }
 
     fn execute(&mut self, c: &Command) -> Result<Observation, Failure> {
+        self.skill = c.index;
         self.snapshot = c
             .snapshot
             .as_deref()

@@ -143,7 +143,8 @@ pub struct ExecutionReport {
     pub complete: bool,
     /// Why dispatching stopped, if it did.
     pub stop: Option<String>,
-    /// Every part at its CAD final pose relative to the grounded part within tolerance.
+    /// Every part at its CAD final pose relative to the grounded part within tolerance, and
+    /// no arm collision seen in the physics ([`ExecutionReport::collisions`]).
     pub assembled: bool,
     /// Simulated seconds.
     pub sim_seconds: f64,
@@ -171,6 +172,9 @@ pub struct ExecutionReport {
     pub parts_within_tolerance: usize,
     /// What the run saw that is not a failure (filtered contacts, parts that moved when let go).
     pub findings: Vec<String>,
+    /// Arm collisions seen in the physics: an arm's links or palm overlapping the table, the
+    /// pedestal, the other arm or itself (the collision monitor; empty: none).
+    pub collisions: Vec<String>,
 }
 
 impl ExecutionReport {

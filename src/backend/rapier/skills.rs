@@ -114,11 +114,8 @@ impl RapierBackend<'_> {
             .collect()
     }
 
-    /// The kinematic collision scene for a move of `arm`: the table, both arms with their
-    /// grippers (`arm`'s at `opening` if given, else as they are), every part not carried as its
-    /// bounding box where it is, and the carried parts.
-    pub(super) fn collision_scene(&self, arm: usize, opening: Option<f64>) -> CollisionScene {
-        let arms = self.arm_models(arm, opening);
+    /// The cell's fixed obstacles: the table, and the pedestal under the grounded part.
+    pub(super) fn cell_obstacles(&self) -> Vec<Obstacle> {
         let mut obstacles = vec![Obstacle {
             label: "table".into(),
             pose: Isometry3::translation(0.0, 0.0, -self.cell.table_thickness / 2.0),
@@ -135,6 +132,15 @@ impl RapierBackend<'_> {
                 shape: SharedShape::cuboid(half[0] as f32, half[1] as f32, half[2] as f32),
             });
         }
+        obstacles
+    }
+
+    /// The kinematic collision scene for a move of `arm`: the table, both arms with their
+    /// grippers (`arm`'s at `opening` if given, else as they are), every part not carried as its
+    /// bounding box where it is, and the carried parts.
+    pub(super) fn collision_scene(&self, arm: usize, opening: Option<f64>) -> CollisionScene {
+        let arms = self.arm_models(arm, opening);
+        let mut obstacles = self.cell_obstacles();
         let mut held = Vec::new();
         let Some(w) = &self.world else {
             // Before the cell is built (choosing kitting turns): the grounded parts, and those

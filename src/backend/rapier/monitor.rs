@@ -1,0 +1,139 @@
+//! The collision monitor: what the planner prevents, checked in the physics. The arm links have
+//! no colliders (their contacts are not simulated), so an arm meeting the table, the pedestal,
+//! the other arm or itself would go unseen; every few steps the arms' measured configurations
+//! are checked at zero margin against exactly those, with the kinematic shapes the planner
+//! uses. The pads are left out: they touch what they take, and the table under a thin part.
+
+use std::collections::BTreeMap;
+
+use crate::backend::motion::CollisionWorld;
+use crate::kinematics::Joints;
+
+/// Physics steps between two checks (at 240 Hz: 30 checks a second).
+const EVERY: usize = 8;
+
+/// One pair of bodies seen overlapping.
+#[derive(Debug, Clone)]
+struct Contact {
+    /// Simulated time of the first check that saw it, seconds.
+    first: f64,
+    /// The skill running then (1-based).
+    skill: usize,
+    /// Checks that saw it.
+    checks: usize,
+}
+
+/// Arms, table and pedestal at zero margin, and what they were seen doing.
+pub(super) struct Monitor {
+    world: CollisionWorld,
+    steps: usize,
+    seen: BTreeMap<String, Contact>,
+}
+
+impl Monitor {
+    /// A monitor of `world` (arms without pads, the cell's fixed obstacles; margin 0).
+    pub(super) fn new(mut world: CollisionWorld) -> Monitor {
+        world.margin = 0.0;
+        for arm in &mut world.arms {
+            arm.pads.clear();
+        }
+        Monitor {
+            world,
+            steps: 0,
+            seen: BTreeMap::new(),
+        }
+    }
+
+    /// Called once per physics step with every arm's measured configuration (indexed like the
+    /// monitored arms), the simulated time and the skill running; checks every [`EVERY`] steps.
+    pub(super) fn step(&mut self, q: &[Joints], t: f64, skill: usize) {
+        self.steps += 1;
+        if !self.steps.is_multiple_of(EVERY) || q.len() != self.world.arms.len() {
+            return;
+        }
+        for (arm, qa) in q.iter().enumerate() {
+            if let Err(hit) = self.world.check(arm, qa, q, &[], &[]) {
+                // One entry per pair, whichever arm's check saw it.
+                let mut pair: Vec<&str> = hit.what.splitn(2, " and ").collect();
+                pair.sort_unstable();
+                self.seen
+                    .entry(pair.join(" and "))
+                    .and_modify(|c| c.checks += 1)
+                    .or_insert(Contact {
+                        first: t,
+                        skill,
+                        checks: 1,
+                    });
+            }
+        }
+    }
+
+    /// Each pair seen overlapping, in words: which bodies, when first and during which skill,
+    /// for how long in all (checks × the check interval).
+    pub(super) fn report(&self, dt: f64) -> Vec<String> {
+        let mut out: Vec<(f64, String)> = (self.seen.iter())
+            .map(|(what, c)| {
+                (
+                    c.first,
+                    format!(
+                        "{what}: first at {:.2} s (skill {}), seen for {:.2} s",
+                        c.first,
+                        c.skill,
+                        c.checks as f64 * EVERY as f64 * dt
+                    ),
+                )
+            })
+            .collect();
+        out.sort_by(|a, b| a.0.total_cmp(&b.0));
+        out.into_iter().map(|(_, s)| s).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::backend::motion::{ArmModel, Obstacle};
+    use crate::kinematics::Ur;
+    use nalgebra::Isometry3;
+    use rapier3d::prelude::SharedShape;
+
+    fn monitor() -> Monitor {
+        Monitor::new(CollisionWorld {
+            arms: vec![ArmModel::new("left", Ur::UR5, Isometry3::identity())],
+            obstacles: vec![Obstacle {
+                label: "table".into(),
+                pose: Isometry3::translation(0.0, 0.0, -0.025),
+                shape: SharedShape::cuboid(1.0, 1.0, 0.025),
+            }],
+            margin: 0.005,
+        })
+    }
+
+    #[test]
+    fn an_arm_reaching_into_the_table_is_reported_once_per_pair() {
+        let mut m = monitor();
+        // Shoulder lifted half a radian below the horizontal: the forearm goes through the
+        // table top.
+        let into = [0.0, 0.5, 0.0, -1.57, 0.0, 0.0];
+        for i in 0..4 * EVERY {
+            m.step(&[into], i as f64 / 240.0, 3);
+        }
+        let seen = m.report(1.0 / 240.0);
+        assert_eq!(seen.len(), 1, "{seen:?}");
+        assert!(
+            seen[0].contains("table") && seen[0].contains("(skill 3)"),
+            "{seen:?}"
+        );
+        assert!(seen[0].ends_with("seen for 0.13 s"), "{seen:?}");
+    }
+
+    #[test]
+    fn an_arm_standing_clear_is_not_reported() {
+        let mut m = monitor();
+        let upright = [0.0, -1.57, 0.0, -1.57, 0.0, 0.0];
+        for i in 0..4 * EVERY {
+            m.step(&[upright], i as f64 / 240.0, 1);
+        }
+        assert!(m.report(1.0 / 240.0).is_empty());
+    }
+}
