@@ -691,3 +691,43 @@ fn a_part_put_back_takes_the_parts_delivered_in_it_along() {
         .collect();
     assert_eq!(out, vec![(pulley, 3)]);
 }
+
+#[test]
+fn an_insertion_that_pushes_its_parent_out_of_place_is_undone_and_the_parent_put_in_again() {
+    let (kb, g) = switch();
+    // The pin's insertion pushes the baton, still held by the left arm, out of its place in the
+    // case: the pin is put back and left out, and the left arm puts the baton in again.
+    let mut pushed = false;
+    let (report, commands) = recorded(&kb, &g, &good(), |c, b| {
+        let mut seen = b.execute(c)?;
+        if c.kind == SkillKind::Insert && c.part.as_deref() == Some("Pin:1") && !pushed {
+            pushed = true;
+            seen.placed.remove("Baton:1");
+        }
+        Ok(seen)
+    });
+    assert_eq!(
+        commands,
+        vec![
+            (1, SkillKind::Grasp, false),
+            (2, SkillKind::Insert, false),
+            (3, SkillKind::Grasp, false),
+            (4, SkillKind::Insert, false),
+            (4, SkillKind::Release, true),
+            (2, SkillKind::Insert, false),
+            (6, SkillKind::Release, false),
+        ]
+    );
+    let pin = report.left_out.iter().find(|l| l.part == "Pin:1").unwrap();
+    assert_eq!(pin.at, 4);
+    assert!(
+        pin.why
+            .starts_with("its Insert skill pushed Baton:1 out of its place")
+            && pin
+                .why
+                .ends_with("it was put back on the table and Baton:1 put in again"),
+        "{}",
+        pin.why
+    );
+    assert_eq!(report.left_out.len(), 1, "{:?}", report.left_out);
+}

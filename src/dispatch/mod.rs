@@ -8,6 +8,7 @@
 //! `<assembly>/world`; every executed skill is logged as an `fa:ExecutionRecord` in the assembly
 //! graph, so the log is exported with the plan and the skills.
 
+mod recover;
 mod world;
 
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
@@ -18,6 +19,9 @@ use crate::backend::{Command, ExecutionBackend, Failure, Observation};
 use crate::error::{Error, Result};
 use crate::interpret::{Skill, SkillKind, SkillSequence};
 use crate::store::KnowledgeBase;
+use recover::{
+    carrier, destination, let_go_first, missed, put_back, recovery, reseat, rests, Missed,
+};
 pub use world::World;
 
 /// One executed skill.
@@ -115,98 +119,6 @@ pub const NOT_DONE: &str = "not done";
 /// Slips recovered from per run before dispatching stops.
 pub const MAX_RETRIES: usize = 3;
 
-/// The skills that recover from a slip in `failed`: for a skill that moves a held part, a
-/// Release to apply in the world model (not executed: the part already fell), then a Grasp of
-/// the part from where it lies and `failed` itself, to run. A failed Grasp is just tried again.
-fn recovery(failed: &Skill) -> (Option<Skill>, Vec<Skill>) {
-    let Some(part) = failed.moved() else {
-        return (None, vec![failed.clone()]);
-    };
-    if failed.kind == SkillKind::Grasp {
-        return (None, vec![failed.clone()]);
-    }
-    // Plain ones, also after a put-back (a removal Release) that found the part gone.
-    let with = |kind: SkillKind| Skill {
-        kind,
-        target: Some(part.to_string()),
-        other: None,
-        removal: false,
-        ..failed.clone()
-    };
-    (
-        Some(with(SkillKind::Release)),
-        vec![with(SkillKind::Grasp), failed.clone()],
-    )
-}
-
-/// The plan's Release of `part` by `arm`, taken out of `queue` to be done now: that arm,
-/// holding the part in place, is in another skill's way ([`Failure::Blocked`]). Only where that
-/// Release is the arm's next skill (it does nothing else meanwhile), so the rest of the plan
-/// stands.
-fn let_go_first(arm: &str, part: &str, queue: &mut VecDeque<Skill>) -> Option<Skill> {
-    let next = queue
-        .iter()
-        .position(|s| s.arm_name.as_deref() == Some(arm))?;
-    let s = &queue[next];
-    (s.kind == SkillKind::Release && !s.removal && s.moved() == Some(part))
-        .then(|| queue.remove(next))
-        .flatten()
-}
-
-/// Where the part `grasp` takes goes: the part its arm next inserts, screws or shifts it onto
-/// (in `queue`, the skills after it).
-fn destination<'q>(grasp: &Skill, queue: &'q VecDeque<Skill>) -> Option<&'q str> {
-    let part = grasp.moved()?;
-    queue
-        .iter()
-        .filter(|s| s.arm_name == grasp.arm_name && s.moved() == Some(part))
-        .find(|s| s.kind != SkillKind::Release)
-        .filter(|s| {
-            matches!(
-                s.kind,
-                SkillKind::Insert | SkillKind::Screw | SkillKind::Shift
-            )
-        })?
-        .onto()
-}
-
-/// The Release that puts the part `insertion` moves back on the table, for an insertion onto a
-/// part left out after the arm took its part (the BDU's idler pulley, held when its shaft could
-/// not be taken) or an insertion that failed (a screw stuck on its way in): the part is then
-/// left out too.
-fn put_back(insertion: &Skill) -> Option<Skill> {
-    matches!(
-        insertion.kind,
-        SkillKind::Insert | SkillKind::Screw | SkillKind::Shift
-    )
-    .then(|| Skill {
-        kind: SkillKind::Release,
-        target: insertion.moved().map(str::to_string),
-        other: None,
-        removal: true,
-        ..insertion.clone()
-    })
-}
-
-/// Whether `part` stays where an arm lets go of it, as `now` predicts: it is in place, or
-/// attached to a part (in place, or held).
-fn rests(now: &Predicted, part: &str) -> bool {
-    now.placed.contains(part) || now.attached.iter().any(|(a, _)| a == part)
-}
-
-/// The part left out that was to be put onto `part` in `seq` (and so carry it in with it, as
-/// the perfume's spring carries its straw into the bottle).
-fn carrier<'a>(seq: &SkillSequence, part: &str, left_out: &'a [LeftOut]) -> Option<&'a str> {
-    left_out
-        .iter()
-        .find(|l| {
-            seq.skills
-                .iter()
-                .any(|s| s.moved() == Some(l.part.as_str()) && s.onto() == Some(part))
-        })
-        .map(|l| l.part.as_str())
-}
-
 /// Runs `seq` on `backend`, logging every skill into the store. A backend slip (a part lost
 /// from the gripper) is recovered from up to [`MAX_RETRIES`] times by re-planning the rest
 /// from the observed state (`recovery`); a skill blocked by the arm holding its parent has
@@ -243,6 +155,8 @@ pub fn dispatch(
     // Parts the backend could not take: the skill that failed, and why.
     let mut left_out: Vec<LeftOut> = Vec::new();
     let out_at = |left_out: &[LeftOut], part: &str| left_out.iter().position(|l| l.part == part);
+    // Insertions that pushed the part they went onto out of its place, and had it put in again.
+    let mut reseated = BTreeSet::new();
     // A part being put back ([`put_back`]): left out once it is on the table.
     let mut putting_back: Option<(usize, String, String)> = None;
     while let Some(skill) = queue.pop_front() {
@@ -457,6 +371,25 @@ pub fn dispatch(
                     queue.push_front(release);
                     continue;
                 }
+                // The part it went onto pushed out of its place (the BDU's idler shaft, held in
+                // its bearing by the other arm, by its end cap): this part goes back on the table
+                // and is left out, and the arm holding that one puts it in again; once.
+                (None, Some(part)) if putting_back.is_none() => {
+                    let again = reseat(skill, seq, &records, &predicted, &observed)
+                        .filter(|_| reseated.insert(skill.index));
+                    if let Some((release, again)) = again {
+                        let onto = skill.onto().unwrap_or_default();
+                        let why = format!(
+                            "its {} skill pushed {onto} out of its place ({seen}); it was put back on the table and {onto} put in again",
+                            skill.kind.name()
+                        );
+                        world.displaced(kb, &again)?;
+                        putting_back = Some((release.index, part.to_string(), why));
+                        queue.push_front(again);
+                        queue.push_front(release);
+                        continue;
+                    }
+                }
                 _ => {}
             }
             stop = Some(stopped(seen));
@@ -470,59 +403,6 @@ pub fn dispatch(
         stop,
         left_out,
     })
-}
-
-/// What becomes of the part of a skill whose effect the backend did not confirm.
-enum Missed {
-    /// It is no longer where the plan has it, and no arm holds it: left out, saying why.
-    Lost(String),
-    /// Still held away from its place: put back on the table by this Release, then left out.
-    PutBack(Skill, String),
-}
-
-/// Whether the mismatch `seen` after `skill` leaves its part out rather than stopping the run:
-/// a part let go of that did not stay (nothing secures it yet, as the plan lets go before its
-/// screw), or that dropped out of a part on it (let go of in the air), is lost; one an insertion did not bring to its place, or did not seat on what it went
-/// onto (the BDU's idler pulley on its shaft held in the air, 1.4 mm off), is put back on the
-/// table where the arm still holds it (the BDU's end cap on a shaft the part-pose noise had off
-/// its line), else (a screw let go of) lost.
-fn missed(
-    skill: &Skill,
-    predicted: &Predicted,
-    observed: &Observation,
-    seen: &str,
-) -> Option<Missed> {
-    let part = skill.moved().filter(|_| !skill.removal)?;
-    let placed_not = predicted.placed.contains(part) && !observed.placed.contains(part);
-    let attached = |pairs: &BTreeSet<(String, String)>| pairs.iter().any(|(a, _)| a == part);
-    // Or come off a part it hung from (compared only for a part let go of in the air).
-    let came_off = (predicted.attached.iter())
-        .find(|pair| pair.1 == part && !observed.attached.contains(*pair))
-        .map(|pair| pair.0.as_str());
-    let off = placed_not
-        || came_off.is_some()
-        || (attached(&predicted.attached) && !attached(&observed.attached));
-    let arm = skill.arm_name.as_deref().unwrap_or_default();
-    match skill.kind {
-        SkillKind::Release if off => Some(Missed::Lost(match came_off {
-            Some(c) => format!(
-                "let go of in the air, it dropped out of {c}, which was on it, nothing securing the two ({seen})"
-            ),
-            None => format!("it did not stay where it was let go, nothing securing it yet ({seen})"),
-        })),
-        SkillKind::Insert | SkillKind::Screw | SkillKind::Shift if off => {
-            let why = format!("it did not reach its place ({seen})");
-            let held = observed.holding.get(arm).cloned().flatten().as_deref() == Some(part);
-            match put_back(skill).filter(|_| held) {
-                Some(release) => Some(Missed::PutBack(
-                    release,
-                    format!("{why}; it was put back on the table"),
-                )),
-                None => Some(Missed::Lost(why)),
-            }
-        }
-        _ => None,
-    }
 }
 
 /// The predicted state of the arms and of the parts a skill touched, as the backend would

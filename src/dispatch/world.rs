@@ -21,6 +21,7 @@ const DELIVERED: &str = include_str!("../../queries/dispatch/delivered.rq");
 const SECURED: &str = include_str!("../../queries/rules/secured.rq");
 const PLACED: &str = include_str!("../../queries/rules/placed.rq");
 const LOST: &str = include_str!("../../queries/skills/lost.effect.ru");
+const DISPLACED: &str = include_str!("../../queries/skills/displaced.effect.ru");
 
 /// The precondition (ASK) and effect (UPDATE) of a skill.
 fn skill_files(skill: &Skill) -> (&'static str, &'static str, &'static str) {
@@ -228,6 +229,12 @@ impl World {
     /// (`queries/skills/lost.effect.ru`): no longer in place or attached.
     pub fn lost(&self, kb: &KnowledgeBase, skill: &Skill) -> Result<()> {
         self.update(kb, skill, "lost", LOST)
+    }
+
+    /// Records that the part insertion `again` put in place was pushed out of it since, its
+    /// arm still holding it (`queries/skills/displaced.effect.ru`): `again` may run again.
+    pub fn displaced(&self, kb: &KnowledgeBase, again: &Skill) -> Result<()> {
+        self.update(kb, again, "displaced", DISPLACED)
     }
 
     /// Runs the update `queries/skills/{name}.effect.ru` (`text`) bound to `skill`'s terms.
