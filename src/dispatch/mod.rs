@@ -129,9 +129,9 @@ pub const MAX_RETRIES: usize = 3;
 /// whose insertion fails otherwise than by a slip (put back on the table, out the way it was
 /// going in, `put_back`), a part held in the air that nothing put in place by its Release
 /// (put back: letting go would drop it), and a part that does not stay where a Release lets
-/// go of it;
-/// any other failure (a put-back or a Release that fails, a slip past the retries) stops the
-/// run.
+/// go of it; an insertion that pushes the part it went onto, held by another arm, out of its
+/// place has its part put back and that part put in again (`reseat`); any other failure (a
+/// put-back or a Release that fails, a slip past the retries) stops the run.
 pub fn dispatch(
     kb: &KnowledgeBase,
     graph: &NamedNode,
@@ -233,8 +233,8 @@ pub fn dispatch(
             continue;
         }
         // A part about to be let go of that nothing has put in place or onto anything, and
-        // nothing is on (the perfume's straw, held in the air for its spring, which was put
-        // back): the hand would drop it. It goes back on the table instead and is left out.
+        // nothing is on (the perfume's straw held in the air, had its spring been put back
+        // before): the hand would drop it. It goes back on the table instead and is left out.
         if let (SkillKind::Release, false, Some(part), None) =
             (skill.kind, skill.removal, skill.moved(), &putting_back)
         {
