@@ -5,8 +5,9 @@ use nalgebra::{Isometry3, Translation3, Vector3};
 
 use super::skills::{RELEASE_CLEARANCE, SLOW};
 use super::RapierBackend;
+use crate::backend::motion::CollisionWorld;
 use crate::backend::Failure;
-use crate::kinematics::pose_error;
+use crate::kinematics::{pose_error, Joints};
 
 /// How far above the table a part taken off the assembly is let go, metres.
 const SET_DOWN: f64 = 5e-4;
@@ -70,7 +71,13 @@ impl RapierBackend<'_> {
                 ));
             }
         }
-        self.back_off(arm)?;
+        if removal {
+            // Off a part set down on the table: straight up, whatever way the hand holds it (the
+            // BDU's end cap, taken on its rim from the side, had the wrist by the table).
+            self.back_off_along(arm, &Vector3::z())?;
+        } else {
+            self.back_off(arm)?;
+        }
         let home = self.arms[arm].home;
         self.move_joints(arm, &home)?;
         // Off its parent once the arm is gone, as the dispatcher sees it: no seat for what
@@ -126,11 +133,15 @@ impl RapierBackend<'_> {
 
     /// Backs the gripper off along its approach axis (flange −Z) by a few centimetres.
     pub(super) fn back_off(&mut self, arm: usize) -> Result<(), Failure> {
+        let back = self.flange_commanded(arm).rotation * -Vector3::z();
+        self.back_off_along(arm, &back)
+    }
+
+    /// Moves the gripper straight along `back` (world) by a few centimetres.
+    fn back_off_along(&mut self, arm: usize, back: &Vector3<f64>) -> Result<(), Failure> {
         // 6 cm, or less where the arm would fold into itself or meet something there (a
         // horizontal screw pulled back towards the arm): the move home is planned from there.
-        let from = self.flange_commanded(arm);
-        let back = from.rotation * -Vector3::z();
-        let Some(back) = self.clear_straight(arm, &back, &[0.06, 0.04, 0.02], "back off") else {
+        let Some(back) = self.clear_straight(arm, back, &[0.06, 0.04, 0.02], "back off") else {
             return Ok(());
         };
         match self.move_straight(arm, &back, SLOW) {
@@ -258,10 +269,18 @@ impl RapierBackend<'_> {
         let scene = self.collision_scene(arm, None);
         let others: Vec<_> = self.arms.iter().map(|a| a.q).collect();
         let near = Translation3::new(0.0, 0.0, 0.01) * down;
-        let clear_down = over.iter().copied().find(|q| {
-            self.ik_tracking(arm, &near, q)
-                .is_ok_and(|end| scene.world.check(arm, &end, &others, &[], &[]).is_ok())
-        });
+        // At the set-down itself the arm without its pads (they are around the part on the
+        // table) must be clear too: the moves away start there (the BDU's end cap set down
+        // with the left wrist within the margin of the table could not be moved off).
+        let mut links = scene.world.clone();
+        links.arms[arm].pads.clear();
+        let clear = |q: &Joints, world: &CollisionWorld, at: &Isometry3<f64>| {
+            self.ik_tracking(arm, at, q)
+                .is_ok_and(|end| world.check(arm, &end, &others, &[], &[]).is_ok())
+        };
+        let clear_down = (over.iter().copied())
+            .filter(|q| clear(q, &scene.world, &near))
+            .min_by_key(|q| !clear(q, &links, down));
         match clear_down {
             Some(q) => self.move_joints(arm, &q)?,
             None => self.move_to(arm, above)?,
