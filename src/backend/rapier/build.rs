@@ -1,15 +1,17 @@
 //! Building the cell for a run: the kitting scene (with the part pose noise), the arms and
-//! grippers, delivered parts attached to their carriers, and a short settle whose findings
-//! (parts that moved, contacts filtered) start the report.
+//! grippers, delivered parts attached to their carriers, the collision monitor over the cell's
+//! fixed obstacles, and a short settle whose findings (parts that moved, contacts filtered)
+//! start the report.
 
 use std::collections::HashMap;
 
-use nalgebra::Translation3;
+use nalgebra::{Isometry3, Translation3};
 use rand::Rng;
+use rapier3d::prelude::SharedShape;
 
 use super::monitor::Monitor;
 use super::{RapierBackend, Replay};
-use crate::backend::motion::CollisionWorld;
+use crate::backend::motion::{CollisionWorld, Obstacle};
 use crate::backend::physics::CellWorld;
 use crate::backend::{Failure, Scene};
 
@@ -120,5 +122,28 @@ impl RapierBackend<'_> {
             ));
         }
         Ok(())
+    }
+}
+
+impl RapierBackend<'_> {
+    /// The cell's fixed obstacles: the table, and the pedestal under the grounded part.
+    pub(super) fn cell_obstacles(&self) -> Vec<Obstacle> {
+        let mut obstacles = vec![Obstacle {
+            label: "table".into(),
+            pose: Isometry3::translation(0.0, 0.0, -self.cell.table_thickness / 2.0),
+            shape: SharedShape::cuboid(
+                (self.cell.table[0] / 2.0) as f32,
+                (self.cell.table[1] / 2.0) as f32,
+                (self.cell.table_thickness / 2.0) as f32,
+            ),
+        }];
+        if let Some((at, half)) = self.cell.pedestal_box(self.asm) {
+            obstacles.push(Obstacle {
+                label: "pedestal".into(),
+                pose: at,
+                shape: SharedShape::cuboid(half[0] as f32, half[1] as f32, half[2] as f32),
+            });
+        }
+        obstacles
     }
 }

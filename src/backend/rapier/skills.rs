@@ -114,27 +114,6 @@ impl RapierBackend<'_> {
             .collect()
     }
 
-    /// The cell's fixed obstacles: the table, and the pedestal under the grounded part.
-    pub(super) fn cell_obstacles(&self) -> Vec<Obstacle> {
-        let mut obstacles = vec![Obstacle {
-            label: "table".into(),
-            pose: Isometry3::translation(0.0, 0.0, -self.cell.table_thickness / 2.0),
-            shape: SharedShape::cuboid(
-                (self.cell.table[0] / 2.0) as f32,
-                (self.cell.table[1] / 2.0) as f32,
-                (self.cell.table_thickness / 2.0) as f32,
-            ),
-        }];
-        if let Some((at, half)) = self.cell.pedestal_box(self.asm) {
-            obstacles.push(Obstacle {
-                label: "pedestal".into(),
-                pose: at,
-                shape: SharedShape::cuboid(half[0] as f32, half[1] as f32, half[2] as f32),
-            });
-        }
-        obstacles
-    }
-
     /// The kinematic collision scene for a move of `arm`: the table, both arms with their
     /// grippers (`arm`'s at `opening` if given, else as they are), every part not carried as its
     /// bounding box where it is, and the carried parts.
@@ -484,7 +463,11 @@ impl RapierBackend<'_> {
         let seen = self.world()?.pose(k).unwrap_or(target);
         let in_hand = self.flange_measured(arm).inverse() * seen;
         let flange_for = |part: &Isometry3<f64>| part * in_hand.inverse();
-        if kind != SkillKind::Shift {
+        // Put in again where something pushed it a little out of its place (the idler shaft
+        // by its end cap): from where it is, not backed out past what is around it.
+        let (dp, da) = pose_error(&seen, &target);
+        let again = kind == SkillKind::Insert && self.inserted.contains(&(k, onto));
+        if kind != SkillKind::Shift && !(again && dp < 5e-3 && da < 5f64.to_radians()) {
             let distance = self.approach_distance(k, onto);
             let distant = flange_for(&(Translation3::from(-axis.into_inner() * distance) * target));
             let ready = match kind {
