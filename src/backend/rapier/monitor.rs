@@ -51,20 +51,23 @@ impl Monitor {
         if !self.steps.is_multiple_of(EVERY) || q.len() != self.world.arms.len() {
             return;
         }
+        // One entry per pair, whichever arm's check saw it, counted once per check.
+        let mut now = std::collections::BTreeSet::new();
         for (arm, qa) in q.iter().enumerate() {
             if let Err(hit) = self.world.check(arm, qa, q, &[], &[]) {
-                // One entry per pair, whichever arm's check saw it.
                 let mut pair: Vec<&str> = hit.what.splitn(2, " and ").collect();
                 pair.sort_unstable();
-                self.seen
-                    .entry(pair.join(" and "))
-                    .and_modify(|c| c.checks += 1)
-                    .or_insert(Contact {
-                        first: t,
-                        skill,
-                        checks: 1,
-                    });
+                now.insert(pair.join(" and "));
             }
+        }
+        for pair in now {
+            (self.seen.entry(pair))
+                .and_modify(|c| c.checks += 1)
+                .or_insert(Contact {
+                    first: t,
+                    skill,
+                    checks: 1,
+                });
         }
     }
 
@@ -125,6 +128,39 @@ mod tests {
             "{seen:?}"
         );
         assert!(seen[0].ends_with("seen for 0.13 s"), "{seen:?}");
+    }
+
+    #[test]
+    fn two_arms_reaching_into_each_other_are_counted_once_per_check_and_pair() {
+        // Two arms 0.5 m apart, stretched out towards each other (each reaches 0.8 m along
+        // its base's −X at these joint angles).
+        let turned = Isometry3::from_parts(
+            nalgebra::Translation3::identity(),
+            nalgebra::UnitQuaternion::from_axis_angle(
+                &nalgebra::Vector3::z_axis(),
+                std::f64::consts::PI,
+            ),
+        );
+        let mut m = Monitor::new(CollisionWorld {
+            arms: vec![
+                ArmModel::new("left", Ur::UR5, turned),
+                ArmModel::new("right", Ur::UR5, Isometry3::translation(0.5, 0.0, 0.0)),
+            ],
+            obstacles: Vec::new(),
+            margin: 0.0,
+        });
+        let out = [0.0, 0.0, 0.0, -1.57, 0.0, 0.0];
+        for i in 0..4 * EVERY {
+            m.step(&[out, out], i as f64 / 240.0, 5);
+        }
+        // Each upper arm reaches the other's base: two pairs, each named left first and
+        // counted once per check although both arms' checks see it.
+        let seen = m.report(1.0 / 240.0);
+        assert!(!seen.is_empty(), "{seen:?}");
+        for s in &seen {
+            assert!(s.starts_with("left ") && s.contains(" and right "), "{s}");
+            assert!(s.ends_with("(skill 5), seen for 0.13 s"), "{s}");
+        }
     }
 
     #[test]
