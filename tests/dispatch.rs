@@ -533,6 +533,13 @@ fn a_part_an_insertion_did_not_bring_to_its_place_is_put_back_and_left_out() {
     );
 }
 
+/// The parts a run left out, with the skill at which each was.
+fn parts_left_out(report: &flexasm::dispatch::Report) -> Vec<(&str, usize)> {
+    (report.left_out.iter())
+        .map(|l| (l.part.as_str(), l.at))
+        .collect()
+}
+
 /// The perfume's spring put onto its straw held in the air by the right arm, then into the
 /// bottle with it: skills 1–6 as the plan has them, the straw let go of at `release_at`.
 fn spring_on_straw(release_at: usize) -> SkillSequence {
@@ -572,10 +579,10 @@ fn a_part_held_in_the_air_for_a_part_left_out_is_put_back_not_dropped() {
             (7, SkillKind::Release, true),
         ]
     );
-    let left: Vec<(&str, usize)> = (report.left_out.iter())
-        .map(|l| (l.part.as_str(), l.at))
-        .collect();
-    assert_eq!(left, vec![("Spring:1", 3), ("Straw:1", 7)]);
+    assert_eq!(
+        parts_left_out(&report),
+        vec![("Spring:1", 3), ("Straw:1", 7)]
+    );
     assert!(
         report.left_out[1]
             .why
@@ -653,10 +660,7 @@ fn a_part_lost_from_the_hand_before_its_put_back_is_taken_again_and_put_back() {
             (6, SkillKind::Release, false),
         ]
     );
-    let out: Vec<(&str, usize)> = (report.left_out.iter())
-        .map(|l| (l.part.as_str(), l.at))
-        .collect();
-    assert_eq!(out, vec![("Pin:1", 4)]);
+    assert_eq!(parts_left_out(&report), vec![("Pin:1", 4)]);
 }
 
 #[test]
@@ -686,10 +690,7 @@ fn a_part_put_back_takes_the_parts_delivered_in_it_along() {
             (3, SkillKind::Release, true),
         ]
     );
-    let out: Vec<(&str, usize)> = (report.left_out.iter())
-        .map(|l| (l.part.as_str(), l.at))
-        .collect();
-    assert_eq!(out, vec![(pulley, 3)]);
+    assert_eq!(parts_left_out(&report), vec![(pulley, 3)]);
 }
 
 #[test]
