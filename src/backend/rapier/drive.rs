@@ -56,8 +56,10 @@ impl RapierBackend<'_> {
         world.run(DT);
         let t = world.time();
         if let (Some(m), Some(w)) = (&mut self.monitor, &self.world) {
-            let q: Vec<Joints> = (0..self.arms.len()).filter_map(|i| w.joints(i)).collect();
-            m.step(&q, t, self.skill);
+            let arms = self.arms.len();
+            m.step(t, self.skill, || {
+                (0..arms).filter_map(|i| w.joints(i)).collect()
+            });
         }
         if self.replay.due(t) {
             let poses = self

@@ -44,11 +44,17 @@ impl Monitor {
         }
     }
 
-    /// Called once per physics step with every arm's measured configuration (indexed like the
-    /// monitored arms), the simulated time and the skill running; checks every [`EVERY`] steps.
-    pub(super) fn step(&mut self, q: &[Joints], t: f64, skill: usize) {
+    /// Called once per physics step with the simulated time, the skill running and how to read
+    /// every arm's measured configuration (indexed like the monitored arms); reads and checks
+    /// them every [`EVERY`] steps only.
+    pub(super) fn step(&mut self, t: f64, skill: usize, measured: impl FnOnce() -> Vec<Joints>) {
         self.steps += 1;
-        if !self.steps.is_multiple_of(EVERY) || q.len() != self.world.arms.len() {
+        if !self.steps.is_multiple_of(EVERY) {
+            return;
+        }
+        let q = measured();
+        let q = q.as_slice();
+        if q.len() != self.world.arms.len() {
             return;
         }
         // One entry per pair, whichever arm's check saw it, counted once per check.
@@ -119,7 +125,7 @@ mod tests {
         // table top.
         let into = [0.0, 0.5, 0.0, -1.57, 0.0, 0.0];
         for i in 0..4 * EVERY {
-            m.step(&[into], i as f64 / 240.0, 3);
+            m.step(i as f64 / 240.0, 3, || vec![into]);
         }
         let seen = m.report(1.0 / 240.0);
         assert_eq!(seen.len(), 1, "{seen:?}");
@@ -151,7 +157,7 @@ mod tests {
         });
         let out = [0.0, 0.0, 0.0, -1.57, 0.0, 0.0];
         for i in 0..4 * EVERY {
-            m.step(&[out, out], i as f64 / 240.0, 5);
+            m.step(i as f64 / 240.0, 5, || vec![out, out]);
         }
         // Each upper arm reaches the other's base: two pairs, each named left first and
         // counted once per check although both arms' checks see it.
@@ -168,7 +174,7 @@ mod tests {
         let mut m = monitor();
         let upright = [0.0, -1.57, 0.0, -1.57, 0.0, 0.0];
         for i in 0..4 * EVERY {
-            m.step(&[upright], i as f64 / 240.0, 1);
+            m.step(i as f64 / 240.0, 1, || vec![upright]);
         }
         assert!(m.report(1.0 / 240.0).is_empty());
     }
