@@ -166,3 +166,67 @@ fn a_ur5_holds_under_gravity_and_follows_its_motors() {
     );
     assert!((0..6).all(|i| (q[i] - target[i]).abs() < 0.01), "{q:?}");
 }
+
+#[test]
+fn a_seated_part_leaves_only_the_way_out() {
+    let l = board();
+    let cell = Workcell::default();
+    // The cap seated 5 cm above the table on the (fixed) plate, free only to leave upwards: it
+    // stays; seated to leave downwards, it falls to the table.
+    let mut start = cell.kitting_poses(&l.assembly, &[]);
+    start[2] = Isometry3::translation(0.3, -0.3, 0.05);
+    let fixed: Vec<bool> = l.assembly.parts.iter().map(|p| p.grounded).collect();
+    for (out, stays) in [
+        (nalgebra::Vector3::z(), true),
+        (-nalgebra::Vector3::z(), false),
+    ] {
+        let mut w = CellWorld::new(&l.assembly, &l.analysis, &cell, &start, &fixed);
+        let relative = w.pose(0).unwrap().inverse() * start[2];
+        let out = nalgebra::Unit::new_normalize(w.pose(0).unwrap().rotation.inverse() * out);
+        let load = w.mass(2).unwrap();
+        w.seat(0, 2, &relative, &out, load)
+            .expect("both parts have bodies");
+        w.run(1.0);
+        let z = w.pose(2).unwrap().translation.z;
+        if stays {
+            assert!(
+                (z - 0.05).abs() < 1e-3,
+                "seated to leave upwards, it went to z = {z}"
+            );
+        } else {
+            assert!(z < 0.01, "seated to leave downwards, it stayed at z = {z}");
+        }
+    }
+}
+
+#[test]
+fn a_pulley_pressed_on_a_shaft_held_by_a_joint_does_not_sag() {
+    // The BDU's idler shaft fixed to the base by a joint, its pulley (with the flange and the
+    // set screws delivered in it) pressed on it: under gravity alone the pulley stays on the
+    // shaft's axis. With the shaft at the 20 g least mass instead of its 46 g of steel, the
+    // solver's slack let the pulley hang 1.2° off it.
+    let l = import::load_document(Path::new("fixtures/thesis/bdu.json")).unwrap();
+    let asm = &l.assembly;
+    let cell = Workcell::for_assembly(asm);
+    let idx = |n: &str| asm.parts.iter().position(|p| p.name == n).unwrap();
+    let shaft = idx("SSFHRT10-75-M4-FC55-G20_s:1");
+    let pulley = idx("MBRAC60-2-10_p1:1");
+    let delivered = [idx("MBRAC60-2-10_p2:1"), idx("M4x10p3:1"), idx("M4x10p3:2")];
+    let mut start = cell.kitting_poses(asm, &[]);
+    let lift = Isometry3::translation(0.0, 0.0, 0.3);
+    for k in [shaft, pulley].into_iter().chain(delivered) {
+        start[k] = lift * cell.final_pose(&asm.parts[k]);
+    }
+    let fixed: Vec<bool> = asm.parts.iter().map(|p| p.grounded).collect();
+    let mut w = CellWorld::new(asm, &l.analysis, &cell, &start, &fixed);
+    for c in delivered {
+        w.attach(pulley, c).expect("bodies");
+    }
+    w.attach(idx("01-BASE:1"), shaft).expect("bodies");
+    let on_shaft = start[shaft].inverse() * start[pulley];
+    w.attach_at(shaft, pulley, &on_shaft).expect("bodies");
+    w.run(1.0);
+    let now = w.pose(shaft).unwrap().inverse() * w.pose(pulley).unwrap();
+    let off = (on_shaft.inverse() * now).rotation.angle().to_degrees();
+    assert!(off < 0.5, "the pulley hangs {off:.2}° off its shaft");
+}

@@ -8,10 +8,12 @@
 //! between two parts whose collision shapes interpenetrate at their assembled poses (mated: a
 //! tight fit, a thread, a hole the convex decomposition filled; or not: a screw through a plate
 //! without a hole on its way into the part below) are filtered, so they do not push each other apart (what made the thesis's Gazebo parts fly away);
-//! all other contacts stay on, so a part resting on its parent is held by it.
+//! nor are contacts between parts fixed to each other (`physics/filter.rs`); all other contacts stay
+//! on, so a part resting on its parent is held by it.
 //! Lengths are metres; rapier's tolerances are scaled to centimetre parts (`length_unit`).
 
 mod arm;
+mod filter;
 mod gripper;
 
 use std::collections::HashSet;
@@ -19,6 +21,7 @@ use std::collections::HashSet;
 use nalgebra::{Isometry3, Matrix3, Point3, Quaternion, Translation3, UnitQuaternion};
 use rapier3d::prelude::*;
 
+use self::filter::ContactFilter;
 use super::workcell::Workcell;
 use crate::analyze::Analysis;
 use crate::check::Shapes;
@@ -43,9 +46,9 @@ pub struct CellWorld {
     world: PhysicsWorld,
     /// Per part, its body (`None` for a part without geometry).
     bodies: Vec<Option<RigidBodyHandle>>,
-    /// Unordered body pairs whose contacts are not computed (parts overlapping when
-    /// assembled).
-    ignored: IgnoredPairs,
+    /// Which contacts are not computed (parts overlapping when assembled, parts fixed to each
+    /// other).
+    ignored: ContactFilter,
     /// Part pairs (parent, child) whose meshes interfere when assembled (a press fit, a thread).
     press_fits: HashSet<(usize, usize)>,
     /// Simulated time, seconds.
@@ -56,29 +59,6 @@ pub struct CellWorld {
 
 pub use arm::ArmBodies;
 pub use gripper::{GripperBodies, GripperSpec, PALM_HALF};
-
-/// Contact filter: pairs of bodies that overlap at their assembled poses.
-#[derive(Default)]
-struct IgnoredPairs(HashSet<(RigidBodyHandle, RigidBodyHandle)>);
-
-impl IgnoredPairs {
-    fn key(a: RigidBodyHandle, b: RigidBodyHandle) -> (RigidBodyHandle, RigidBodyHandle) {
-        if a.into_raw_parts() <= b.into_raw_parts() {
-            (a, b)
-        } else {
-            (b, a)
-        }
-    }
-}
-
-impl PhysicsHooks for IgnoredPairs {
-    fn filter_contact_pair(&self, c: &PairFilterContext) -> Option<SolverFlags> {
-        match (c.rigid_body1, c.rigid_body2) {
-            (Some(a), Some(b)) if self.0.contains(&Self::key(a, b)) => None,
-            _ => Some(SolverFlags::COMPUTE_RIGID_IMPULSES),
-        }
-    }
-}
 
 fn to_pose(p: &Isometry3<f64>) -> Pose {
     let q = p.rotation.quaternion();
@@ -190,6 +170,20 @@ fn same_mesh(a: &Shape, b: &Shape) -> bool {
 /// Penetration (m) beyond which two parts' convex decompositions count as overlapping:
 /// more than the decomposition's own inflation (about a voxel), less than a filled hole.
 const OVERLAP: f64 = 2e-3;
+
+/// The friction coefficient of a slip fit ([`CellWorld::seat`]), steel on steel, dry: a part
+/// on a level shaft stays where it is let go, one on a vertical shaft still slides down onto
+/// its seat (its weight exceeds the friction it has).
+const SLIP_FIT_FRICTION: f32 = 0.3;
+
+/// The gains of the motor that models that friction: it holds the part at its seat up to the
+/// friction force, so what the solver's slack lets creep (the loaded idler shaft walked out of
+/// its bearing at 0.4 mm/s with only a velocity damper) is pulled back. Per step they stay
+/// below one (stiffness × dt² 0.17, damping × dt 0.83): a damper of 1000 (4 per step)
+/// overshot every step.
+const SLIP_FIT_STIFFNESS: f32 = 1.0e4;
+/// See [`SLIP_FIT_STIFFNESS`].
+const SLIP_FIT_DAMPING: f32 = 200.0;
 
 /// Whether parts `a` and `b` overlap at their assembled poses: their meshes interfere (a
 /// thread, a press fit), or their dynamic shapes do (a hole the decomposition filled).
@@ -343,7 +337,7 @@ impl CellWorld {
                 .insert_with_parent(c, handle, &mut world.bodies);
             bodies.push(Some(handle));
         }
-        let mut ignored = IgnoredPairs::default();
+        let mut ignored = ContactFilter::default();
         let exact = Shapes::new(asm, asm.contact_tolerance);
         let mut press_fits = HashSet::new();
         for r in &asm.relations {
@@ -351,7 +345,7 @@ impl CellWorld {
                 continue;
             };
             if interpenetrate(asm, &exact, &dynamic, cell, r.parent, r.child) {
-                ignored.0.insert(IgnoredPairs::key(a, b));
+                ignored.overlapping.insert(filter::key(a, b));
             }
             if exact.interferes(r.parent, r.child) || exact.interferes(r.child, r.parent) {
                 press_fits.insert((r.parent, r.child));
@@ -366,10 +360,14 @@ impl CellWorld {
             .map(|r| (r.parent.min(r.child), r.parent.max(r.child)))
             .collect();
         let boxes: Vec<_> = asm.parts.iter().map(crate::analyze::world_aabb).collect();
+        // Deep along every axis, or across the whole of a part thinner than that (the BDU
+        // pulley's 1 mm flange, a solid disc with the shaft through it: the two fought in the
+        // physics as if the shaft pierced a wall, and the pulley shook on its shaft).
         let deep = |a: usize, b: usize| match (&boxes[a], &boxes[b]) {
-            (Some(x), Some(y)) => {
-                (0..3).all(|i| x.max[i].min(y.max[i]) - x.min[i].max(y.min[i]) > OVERLAP)
-            }
+            (Some(x), Some(y)) => (0..3).all(|i| {
+                let thinner = (x.max[i] - x.min[i]).min(y.max[i] - y.min[i]);
+                x.max[i].min(y.max[i]) - x.min[i].max(y.min[i]) > OVERLAP.min(thinner / 2.0)
+            }),
             _ => false,
         };
         for a in 0..asm.parts.len() {
@@ -381,7 +379,7 @@ impl CellWorld {
                     continue;
                 }
                 if interpenetrate(asm, &exact, &dynamic, cell, a, b) {
-                    ignored.0.insert(IgnoredPairs::key(ha, hb));
+                    ignored.overlapping.insert(filter::key(ha, hb));
                 }
             }
         }
@@ -409,7 +407,7 @@ impl CellWorld {
         let part = |h: RigidBodyHandle| self.bodies.iter().position(|b| *b == Some(h));
         let mut out: Vec<(usize, usize)> = self
             .ignored
-            .0
+            .overlapping
             .iter()
             .filter_map(|&(a, b)| Some((part(a)?, part(b)?)))
             .map(|(a, b)| (a.min(b), a.max(b)))
@@ -435,6 +433,12 @@ impl CellWorld {
         Some(from_pose(self.world.bodies.get(h)?.position()))
     }
 
+    /// A part's mass in the physics, kilograms (`None` without geometry).
+    pub fn mass(&self, part: usize) -> Option<f64> {
+        let h = self.bodies.get(part).copied().flatten()?;
+        Some(self.world.bodies.get(h)?.mass() as f64)
+    }
+
     /// Fixes `child` to `parent` where they are now (a secured relation); returns the joint.
     pub fn attach(&mut self, parent: usize, child: usize) -> Option<ImpulseJointHandle> {
         let (a, b) = (self.bodies[parent]?, self.bodies[child]?);
@@ -443,12 +447,16 @@ impl CellWorld {
         let joint = FixedJointBuilder::new()
             .local_frame1(pa.inv_mul(&pb))
             .local_frame2(Pose::IDENTITY);
-        Some(self.world.impulse_joints.insert(a, b, joint, true))
+        let handle = self.world.impulse_joints.insert(a, b, joint, true);
+        self.ignored.fixed(handle, a, b);
+        Some(handle)
     }
 
-    /// Removes a joint made by [`CellWorld::attach`].
+    /// Removes a joint made by [`CellWorld::attach`], [`CellWorld::attach_at`] or
+    /// [`CellWorld::seat`].
     pub fn detach(&mut self, joint: ImpulseJointHandle) {
         self.world.impulse_joints.remove(joint, true);
+        self.ignored.unfixed(joint);
     }
 }
 
@@ -466,19 +474,23 @@ impl CellWorld {
         let joint = FixedJointBuilder::new()
             .local_frame1(to_pose(child_in_parent))
             .local_frame2(Pose::IDENTITY);
-        Some(self.world.impulse_joints.insert(a, b, joint, true))
+        let handle = self.world.impulse_joints.insert(a, b, joint, true);
+        self.ignored.fixed(handle, a, b);
+        Some(handle)
     }
 
     /// Seats `child` on `parent` at `child_in_parent`, free only to leave along `out` (a unit
     /// vector in the parent frame): a prismatic joint with its lower limit at the seat. Used
     /// where the contact between the two is filtered (a filled hole), so gravity cannot pull
-    /// the child through its parent, yet it is not held where nothing would hold it.
+    /// the child through its parent, yet it is not held where nothing would hold it. The fit
+    /// carries `load` kilograms (the child and what is fixed to it): its friction.
     pub fn seat(
         &mut self,
         parent: usize,
         child: usize,
         child_in_parent: &Isometry3<f64>,
         out: &nalgebra::Unit<nalgebra::Vector3<f64>>,
+        load: f64,
     ) -> Option<ImpulseJointHandle> {
         let (a, b) = (self.bodies[parent]?, self.bodies[child]?);
         // A frame at the seat whose X axis is `out`, in both bodies' frames.
@@ -488,10 +500,16 @@ impl CellWorld {
             });
         let frame1 = Isometry3::from_parts(child_in_parent.translation, turn);
         let frame2 = child_in_parent.inverse() * frame1;
+        // The fit's friction: a motor holding the part at its seat, up to the load's weight
+        // times [`SLIP_FIT_FRICTION`] (frictionless, the BDU's idler shaft with its pulley slid
+        // out of its bearing when the hand let go).
+        let friction = SLIP_FIT_FRICTION * load as f32 * self.world.gravity.length();
         let joint = GenericJointBuilder::new(JointAxesMask::LOCKED_PRISMATIC_AXES)
             .local_frame1(to_pose(&frame1))
             .local_frame2(to_pose(&frame2))
             .limits(JointAxis::LinX, [0.0, 1.0])
+            .motor_position(JointAxis::LinX, 0.0, SLIP_FIT_STIFFNESS, SLIP_FIT_DAMPING)
+            .motor_max_force(JointAxis::LinX, friction)
             .build();
         Some(self.world.impulse_joints.insert(a, b, joint, true))
     }
@@ -507,7 +525,7 @@ impl CellWorld {
             self.bodies.get(a).copied().flatten(),
             self.bodies.get(b).copied().flatten(),
         ) {
-            (Some(x), Some(y)) => self.ignored.0.contains(&IgnoredPairs::key(x, y)),
+            (Some(x), Some(y)) => self.ignored.overlapping.contains(&filter::key(x, y)),
             _ => false,
         }
     }

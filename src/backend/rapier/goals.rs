@@ -79,7 +79,7 @@ impl RapierBackend<'_> {
     /// Where part `k`'s parent is when `k` is first inserted onto it: held in the air at the
     /// standby pose by the other arm (the perfume's straw, the BDU's shafts), else at its final
     /// pose. `None` for a part never inserted.
-    fn first_parent(&self, k: usize) -> Option<(usize, Isometry3<f64>)> {
+    pub(super) fn first_parent(&self, k: usize) -> Option<(usize, Isometry3<f64>)> {
         if let Some(&Some(parent)) = self.partner.onto_in_air.get(k) {
             let holder = self.pickers.get(parent).copied().flatten().unwrap_or(0);
             return Some((parent, self.standby_pose(holder, parent)));
@@ -193,12 +193,30 @@ impl RapierBackend<'_> {
             .as_ref()
             .and_then(|w| w.pose(parent))
             .unwrap_or_else(Isometry3::identity);
-        match self.relation_in(s, |r| r.parent == parent && r.child == child) {
-            Some(r) => Unit::new_normalize(
-                pose.rotation * self.analysis.relations[r].insertion_axis.into_inner(),
-            ),
+        match self.insertion_axis_local(child, parent, s) {
+            Some(axis) => Unit::new_normalize(pose.rotation * axis.into_inner()),
             None => -Vector3::z_axis(),
         }
+    }
+
+    /// The insertion direction of `child` into `parent` in `parent`'s frame, by the relation of
+    /// snapshot `s` that joins them either way: a relation the other way round (the bearing
+    /// housing onto the BDU's idler shaft, which the plan moves into the housing instead) moves
+    /// `child` against its axis, turned into `parent`'s frame. `None` where none joins them.
+    pub(super) fn insertion_axis_local(
+        &self,
+        child: usize,
+        parent: usize,
+        s: usize,
+    ) -> Option<Unit<Vector3<f64>>> {
+        if let Some(r) = self.relation_in(s, |r| r.parent == parent && r.child == child) {
+            return Some(self.analysis.relations[r].insertion_axis);
+        }
+        let r = self.relation_in(s, |r| r.parent == child && r.child == parent)?;
+        let turn = crate::analyze::relative_in(self.asm, s, child, parent).rotation;
+        Some(Unit::new_normalize(
+            -(turn * self.analysis.relations[r].insertion_axis.into_inner()),
+        ))
     }
 
     /// The distance of the pre-contact pose from the assembled pose along the insertion axis.

@@ -14,7 +14,7 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 use super::synth::{
     box_grasps, end_grasps, pads_hold, rests_steadily, side_grasps, stands_on_end, symmetries,
-    BOX_EDGE, MIN_HOLD, SHALLOW,
+    BOX_EDGE, END_SHALLOW, MIN_HOLD, SHALLOW,
 };
 use super::RapierBackend;
 use crate::backend::Failure;
@@ -152,6 +152,9 @@ impl RapierBackend<'_> {
         let mut assumed = false;
         if in_air.is_some() {
             if let Some(why) = self.holder_in_the_path(k, None) {
+                return Some(misfit(true, why));
+            }
+            if let Some(why) = self.hand_meets_held_parent(arm, k, f) {
                 return Some(misfit(true, why));
             }
             let hand = in_air.and_then(|p| self.holder_hand(p));
@@ -302,9 +305,13 @@ impl RapierBackend<'_> {
                 for b in side_grasps(pose, *radius, *height, spec.pad[1] / 2.0, depth) {
                     given.push(com.inverse() * b);
                 }
-                // A short one also along its axis (it waits standing in its tray).
-                if stands_on_end(*radius, *height) {
-                    for b in end_grasps(pose, *height, depth) {
+                // A short one also along its axis (it waits standing in its tray), and a disc
+                // (it lies flat): by its rim from the end face up, the pads also only over its
+                // last millimetres (a pulley pushed onto a shaft that stands out of its back).
+                let standing = stands_on_end(*radius, *height);
+                if standing || *height < 2.0 * radius {
+                    let clear = if standing { 0.0 } else { END_SHALLOW[0] };
+                    for b in end_grasps(pose, *height, depth, clear) {
                         given.push(com.inverse() * b);
                     }
                 }

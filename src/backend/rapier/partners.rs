@@ -166,16 +166,15 @@ impl RapierBackend<'_> {
         let (holder, flange, width) = hand.or_else(|| self.holder_hand(parent))?;
         let goal = self.insertion_goal(k);
         let distant = self.insertion_distant(k)?;
-        let (local, shape) = planner_shape(&self.asm.parts[k])?;
-        // The hands and the part only; a straight, slow insertion: closer than the planner's
+        // The part and what comes with it (set screws delivered standing out of a pulley's
+        // hub met the pads holding its shaft).
+        let to_goal = goal * self.goal_pose(k).inverse();
+        let obstacles = self.moved_obstacles(self.group(k), &to_goal);
+        // The hands and the parts only; a straight, slow insertion: closer than the planner's
         // margin is still clear.
         let world = CollisionWorld {
             arms: self.arm_models(holder, Some(width)),
-            obstacles: vec![Obstacle {
-                label: self.asm.parts[k].name.clone(),
-                pose: goal * local,
-                shape,
-            }],
+            obstacles,
             margin: PATH_MARGIN,
         };
         let back = goal.translation.vector - distant.translation.vector;
@@ -187,6 +186,67 @@ impl RapierBackend<'_> {
             "on its way onto {} held in the air: the {} hand holding it is in the way ({})",
             self.asm.parts[parent].name, self.arms[holder].name, hit
         ))
+    }
+
+    /// Why arm `arm`'s hand, holding `k` with `f`, meets the part `k` goes onto held in the air
+    /// (or a part put on that one before `k`) on its way in or at `k`'s place there: the palm
+    /// behind a pulley held by its back face met the end of the shaft it went onto, the other
+    /// arm held that shaft stiffly, and the pulley shook loose when the hand let go. Checked
+    /// with those parts where the standby pose holds them (the other arm may not hold them
+    /// yet when the grasp is chosen). `None` where clear or `k` goes onto nothing in the air.
+    pub(super) fn hand_meets_held_parent(
+        &self,
+        arm: usize,
+        k: usize,
+        f: &PartFrames,
+    ) -> Option<String> {
+        let (parent, at) = self.first_parent(k)?;
+        self.partner.onto_in_air.get(k).copied().flatten()?;
+        let on_it =
+            |j: usize| j == parent || self.first_parent(j).is_some_and(|(p, _)| p == parent);
+        let before = self.ahead.get(k).cloned().flatten().map(|(_, b)| b);
+        let there = std::iter::once(parent).chain(
+            before
+                .unwrap_or_default()
+                .into_iter()
+                .filter(|&j| j != k && on_it(j)),
+        );
+        let obstacles = self.moved_obstacles(there, &(at * self.goal_pose(parent).inverse()));
+        let tcp = self.options.gripper.tcp;
+        let flange =
+            |pose: &Isometry3<f64>| poses::flange_target(&poses::grasp_target(pose, f), tcp);
+        let world = CollisionWorld {
+            arms: self.arm_models(arm, Some(closed_width(f))),
+            obstacles,
+            margin: super::skills::PLANNER_MARGIN,
+        };
+        let (goal, distant) = (self.insertion_goal(k), self.insertion_distant(k)?);
+        let hit = world
+            .hand_sweep(arm, &flange(&distant), &flange(&goal), &[], PATH_STEP)
+            .err()?;
+        Some(format!(
+            "on its way onto {} held in the air: the {} hand meets it ({hit})",
+            self.asm.parts[parent].name, self.arms[arm].name
+        ))
+    }
+
+    /// The planner shapes of `parts` where `moved` takes them from their goal poses (a part and
+    /// what comes with it, carried to where it is put on a part held in the air).
+    fn moved_obstacles(
+        &self,
+        parts: impl IntoIterator<Item = usize>,
+        moved: &Isometry3<f64>,
+    ) -> Vec<Obstacle> {
+        (parts.into_iter())
+            .filter_map(|j| {
+                let (local, shape) = planner_shape(&self.asm.parts[j])?;
+                Some(Obstacle {
+                    label: self.asm.parts[j].name.clone(),
+                    pose: moved * self.goal_pose(j) * local,
+                    shape,
+                })
+            })
+            .collect()
     }
 
     /// Whether arm `arm` holding `k` with `f` in the air leaves every part the other arm puts

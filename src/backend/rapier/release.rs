@@ -55,6 +55,16 @@ impl RapierBackend<'_> {
         }
         self.settle(0.3)?;
         if let Some((k, before)) = self.released_at {
+            if super::tracing() {
+                for j in self.group(k) {
+                    let asm = self.asm;
+                    let touching = self.world()?.touching(asm, j);
+                    eprintln!(
+                        "after release {} touches {:?}",
+                        self.asm.parts[j].name, touching
+                    );
+                }
+            }
             let after = self.world()?.pose(k).unwrap_or(before);
             let moved = pose_error(&before, &after).0;
             if moved > 1e-3 {

@@ -1,7 +1,7 @@
 //! The skills as physics: Grasp, Insert, Screw, Unscrew, Shift and Release as arm motions,
 //! finger closing and joints made or removed, each checked against what the cell then shows.
 
-use nalgebra::{Isometry3, Point3, Translation3, Unit, Vector3};
+use nalgebra::{Isometry3, Point3, Translation3, Vector3};
 use rand::Rng;
 use rapier3d::prelude::SharedShape;
 
@@ -62,6 +62,10 @@ pub(super) fn planner_shape(part: &crate::model::Part) -> Option<(Isometry3<f64>
         SharedShape::cuboid(half.x as f32, half.y as f32, half.z as f32),
     ))
 }
+
+/// How far the planner keeps the arms and what they carry from everything else, metres (the
+/// pads, which touch what they take, only [`crate::backend::motion`]'s pad margin).
+pub(super) const PLANNER_MARGIN: f64 = 0.005;
 
 impl RapierBackend<'_> {
     /// Every arm's kinematic model with its gripper as it is now: the palm and the two pads at
@@ -140,7 +144,7 @@ impl RapierBackend<'_> {
                 world: CollisionWorld {
                     arms,
                     obstacles,
-                    margin: 0.005,
+                    margin: PLANNER_MARGIN,
                 },
                 held,
             };
@@ -169,7 +173,7 @@ impl RapierBackend<'_> {
             world: CollisionWorld {
                 arms,
                 obstacles,
-                margin: 0.005,
+                margin: PLANNER_MARGIN,
             },
             held,
         }
@@ -530,17 +534,28 @@ impl RapierBackend<'_> {
             || r.is_some_and(|r| self.asm.relations[r].presatisfied)
             || self.world()?.is_press_fit(onto, k);
         // Out of the seat: against the insertion axis (parent frame); up without a relation.
-        let out = Unit::new_normalize(-r.map_or(-Vector3::z(), |r| {
-            self.analysis.relations[r].insertion_axis.into_inner()
-        }));
+        let axis = self.insertion_axis_local(k, onto, self.snapshot);
+        let out = -axis.unwrap_or(-Vector3::z_axis());
+        let group = self.group(k);
         let world = self.world()?;
+        let load = (group.iter()).filter_map(|&j| world.mass(j)).sum();
         let joint = if fixed {
             world.attach_at(onto, k, &relative)
         } else if world.is_filtered(onto, k) {
-            world.seat(onto, k, &relative, &out)
+            world.seat(onto, k, &relative, &out, load)
         } else {
             None
         };
+        if super::tracing() {
+            let how = [
+                (fixed, "fixed"),
+                (joint.is_some(), "seated"),
+                (true, "free"),
+            ];
+            let how = how.iter().find(|h| h.0).map_or("free", |h| h.1);
+            let (child, parent) = (&self.asm.parts[k].name, &self.asm.parts[onto].name);
+            eprintln!("secure {child} on {parent}: {how}");
+        }
         if let Some(j) = joint {
             self.links.insert(k, (onto, j));
         }

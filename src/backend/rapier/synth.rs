@@ -183,13 +183,21 @@ pub(super) fn pads_hold(
 /// six directions 15° apart), the
 /// tool centre point `depth` below the face (the far end's 3 mm left clear: the pads must not
 /// reach the table under a standing part) and also only [`END_SHALLOW`] below it (what a
-/// screw going into a plate leaves out to hold), deepest first.
-pub(super) fn end_grasps(centre: &Isometry3<f64>, height: f64, depth: f64) -> Vec<Isometry3<f64>> {
+/// screw going into a plate leaves out to hold), deepest first; none deeper than `height` less
+/// `clear` (a disc lying flat keeps its lower 3 mm clear of the pads too: they would reach
+/// through a washer into the table).
+pub(super) fn end_grasps(
+    centre: &Isometry3<f64>,
+    height: f64,
+    depth: f64,
+    clear: f64,
+) -> Vec<Isometry3<f64>> {
     let deep = depth.min(height - END_SHALLOW[0]);
     let mut depths = END_SHALLOW.to_vec();
     if deep > END_SHALLOW[0] + 1e-4 {
         depths.insert(0, deep);
     }
+    depths.retain(|&d| d <= height - clear + 1e-9);
     let mut out = Vec::new();
     for sign in [1.0, -1.0] {
         // The gripper comes from +Z of the grasp frame: out of the end face; the pads close
@@ -367,7 +375,7 @@ mod tests {
         assert!(!stands_on_end(0.03, 0.001), "a disc is not stood on end");
         assert!(!stands_on_end(0.0015, 0.08), "a straw falls over");
         assert!(!stands_on_end(0.012, 0.05), "a hub is no screw");
-        let grasps = end_grasps(&centre, 0.014, 0.015);
+        let grasps = end_grasps(&centre, 0.014, 0.015, 0.0);
         // Both ends × (deep: 11 mm, the far end's 3 mm left clear; shallow: 3 and 2 mm) × six
         // closing directions.
         assert_eq!(grasps.len(), 36);
