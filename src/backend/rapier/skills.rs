@@ -536,23 +536,24 @@ impl RapierBackend<'_> {
         // Out of the seat: against the insertion axis (parent frame); up without a relation.
         let axis = self.insertion_axis_local(k, onto, self.snapshot);
         let out = -axis.unwrap_or(-Vector3::z_axis());
-        let group = self.group(k);
+        let seated = !fixed && self.world()?.is_filtered(onto, k);
+        // The fit carries the part and what is fixed to it (only a seat needs it).
+        let group = if seated { self.group(k) } else { Vec::new() };
         let world = self.world()?;
-        let load = (group.iter()).filter_map(|&j| world.mass(j)).sum();
         let joint = if fixed {
             world.attach_at(onto, k, &relative)
-        } else if world.is_filtered(onto, k) {
+        } else if seated {
+            let load = (group.iter()).filter_map(|&j| world.mass(j)).sum();
             world.seat(onto, k, &relative, &out, load)
         } else {
             None
         };
         if super::tracing() {
-            let how = [
-                (fixed, "fixed"),
-                (joint.is_some(), "seated"),
-                (true, "free"),
-            ];
-            let how = how.iter().find(|h| h.0).map_or("free", |h| h.1);
+            let how = match (fixed, joint.is_some()) {
+                (true, _) => "fixed",
+                (false, true) => "seated",
+                (false, false) => "free",
+            };
             let (child, parent) = (&self.asm.parts[k].name, &self.asm.parts[onto].name);
             eprintln!("secure {child} on {parent}: {how}");
         }
