@@ -77,6 +77,40 @@ fn an_assembled_peg_stays_in_its_hole_and_the_cap_on_it() {
 }
 
 #[test]
+fn a_cap_dropped_tilted_on_its_peg_rocks_flat() {
+    // The cap (20 mm square) let go 1 mm above the 10 mm peg's top and 3–10° off level, as a
+    // hand opening can leave it: it lands on an edge and rocks flat. As polyhedra (the contact
+    // search found a 15 mm penetration across the peg's side on an edge landing) it ended up
+    // to 3.5° off level, perched on an edge.
+    let l = board();
+    let cell = Workcell::default();
+    let mut start: Vec<Isometry3<f64>> = l
+        .assembly
+        .parts
+        .iter()
+        .map(|p| cell.final_pose(p))
+        .collect();
+    let on_peg = start[2];
+    let fixed: Vec<bool> = l.assembly.parts.iter().map(|p| p.grounded).collect();
+    let diagonal = nalgebra::Vector3::new(1.0, 1.0, 0.0);
+    for axis in [nalgebra::Vector3::x(), nalgebra::Vector3::y(), diagonal] {
+        for degrees in [3.0f64, 6.0, 10.0] {
+            let axis = nalgebra::Unit::new_normalize(axis);
+            let tilt = nalgebra::UnitQuaternion::from_axis_angle(&axis, degrees.to_radians());
+            start[2] = Isometry3::translation(0.0, 0.0, 1e-3) * on_peg * tilt;
+            let mut w = CellWorld::new(&l.assembly, &l.analysis, &cell, &start, &fixed);
+            w.run(1.0);
+            let (t, r) = drift(&[on_peg], &[w.pose(2).unwrap()]);
+            assert!(
+                t < 1e-3 && r < 0.3f64.to_radians(),
+                "{degrees}° about {axis:?}: the cap ended {t} m, {} ° off its place",
+                r.to_degrees()
+            );
+        }
+    }
+}
+
+#[test]
 fn an_attached_part_follows_and_a_detached_one_falls() {
     let l = board();
     let cell = Workcell::default();

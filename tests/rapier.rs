@@ -296,7 +296,6 @@ fn a_held_part_in_the_way_is_let_go_of_first_and_the_cap_goes_on() {
 }
 
 #[test]
-#[ignore = "known limitation: a pad drags the free cap 3.5 mm off its peg as the hand opens (docs/execution.md)"]
 fn the_peg_board_assembles() {
     let (kb, graph, loaded, seq, full) = prepared("o2ac/peg_board", usize::MAX);
     let mut backend = backend(&loaded, &full, RapierOptions::default());

@@ -133,14 +133,38 @@ fn shape(s: &Shape) -> Option<Dynamic> {
             SharedShape::convex_hull(&points).map(|s| (s, *pose))
         }
         Shape::Mesh { mesh, .. } => {
+            // A block (the mesh fills its box) as parry's exact cuboid: as a polyhedron, the
+            // peg board's cap resting on its peg got a 15 mm penetration across the peg's side
+            // from the polyhedra's contact search instead of the 0.2 mm one on its top, fell
+            // and walked 1.5 mm off with nothing touching it.
+            let aabb = mesh.aabb();
+            let size = aabb.max - aabb.min;
+            if size.x * size.y * size.z <= mesh.volume * (1.0 + CONVEX) {
+                let half = size / 2.0;
+                let centre = Isometry3::translation(
+                    aabb.min.x + half.x,
+                    aabb.min.y + half.y,
+                    aabb.min.z + half.z,
+                );
+                let cuboid = SharedShape::cuboid(half.x as f32, half.y as f32, half.z as f32);
+                return Some((cuboid, centre));
+            }
             let v: Vec<Vector> = mesh.vertices.iter().map(vector).collect();
-            Some((
-                SharedShape::convex_decomposition(&v, &mesh.triangles),
-                Isometry3::identity(),
-            ))
+            // Any other convex mesh (a plain pin) is its own hull: the decomposition voxelizes
+            // it into overlapping pieces whose inner edges catch what rests or slides on it.
+            let hull = SharedShape::convex_hull(&v).filter(|hull| {
+                f64::from(hull.mass_properties(1.0).mass()) <= mesh.volume * (1.0 + CONVEX)
+            });
+            let shape =
+                hull.unwrap_or_else(|| SharedShape::convex_decomposition(&v, &mesh.triangles));
+            Some((shape, Isometry3::identity()))
         }
     }
 }
+
+/// How much more than a mesh's own volume its box or convex hull may hold to stand for it (a
+/// block or a convex mesh read in single precision): a hole or a notch holds far more.
+const CONVEX: f64 = 0.01;
 
 /// A part's dynamic collision shape and its placement in the part frame.
 type Dynamic = (SharedShape, Isometry3<f64>);
