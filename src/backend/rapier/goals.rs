@@ -105,8 +105,10 @@ impl RapierBackend<'_> {
     /// approach distance.
     pub(super) fn insertion_distant(&self, k: usize) -> Option<Isometry3<f64>> {
         let (parent, at) = self.first_parent(k)?;
-        let r = self.relation(k, parent)?;
-        let axis = at.rotation * self.analysis.relations[r].insertion_axis.into_inner();
+        let axis = at.rotation
+            * self
+                .insertion_axis_local(k, parent, self.snapshot)?
+                .into_inner();
         let distance = self.approach_distance_at(k, parent, &at);
         Some(Translation3::from(-axis * distance) * self.insertion_goal(k))
     }
@@ -151,6 +153,12 @@ impl RapierBackend<'_> {
     /// The relation placing `child` on `parent`: the current snapshot's, else the last one.
     pub(super) fn relation(&self, child: usize, parent: usize) -> Option<usize> {
         self.relation_of(|r| r.parent == parent && r.child == child)
+    }
+
+    /// [`Self::relation`] between `a` and `b` either way round: the one with `a` the child
+    /// first, else the one with `b` the child (a plan can move a model's parent onto its child).
+    pub(super) fn relation_either(&self, a: usize, b: usize) -> Option<usize> {
+        self.relation(a, b).or_else(|| self.relation(b, a))
     }
 
     /// The first relation of the current snapshot that `pick` accepts, else the last of the
@@ -325,7 +333,12 @@ impl RapierBackend<'_> {
         onto: usize,
         parent_pose: &Isometry3<f64>,
     ) -> f64 {
-        let Some(r) = self.relation(k, onto) else {
+        // The relation either way round, its axis in `onto`'s frame (the BDU's idler shaft goes
+        // into the bearing housing that the model has on it).
+        let (Some(r), Some(axis)) = (
+            self.relation_either(k, onto),
+            self.insertion_axis_local(k, onto, self.snapshot),
+        ) else {
             return 0.08;
         };
         let parent = PartFrames::new(&self.asm.parts[onto], &self.analysis.parts[onto]);
@@ -333,7 +346,8 @@ impl RapierBackend<'_> {
         // The child where the current snapshot puts it (not always its CAD place).
         let relation = crate::analyze::RelationGeometry {
             transform: self.relative(k, onto),
-            ..self.analysis.relations[r].clone()
+            offset: self.analysis.relations[r].offset,
+            insertion_axis: axis,
         };
         poses::insert_approach(parent_pose, &parent, &relation, &child, MARGIN)
             .map_or(0.08, |a| a.distance.min(0.25))

@@ -529,7 +529,7 @@ impl RapierBackend<'_> {
     /// anything else stays a free body resting on its contacts.
     fn secure(&mut self, k: usize, onto: usize, screwed: bool) -> Result<(), Failure> {
         let relative = self.relative(k, onto);
-        let r = self.relation(k, onto);
+        let r = self.relation_either(k, onto);
         let fixed = screwed
             || r.is_some_and(|r| self.asm.relations[r].presatisfied)
             || self.world()?.is_press_fit(onto, k);
