@@ -111,6 +111,46 @@ fn a_cap_dropped_tilted_on_its_peg_rocks_flat() {
 }
 
 #[test]
+fn a_stack_of_free_discs_ranked_on_each_other_does_not_sink_into_itself() {
+    // The outer clutch: a 1 kg inner assembly on an 80 g facing on the fixed base plate, two
+    // ring plates and the pressure ring on top, all free. Unranked, the soft contacts let the
+    // stack sink 1.02 mm into itself (the inner assembly 0.58 mm into the facing); each part
+    // ranked under the one it rests on, it sinks less than 0.1 mm.
+    let l = import::load_document(Path::new("fixtures/thesis/clutch_outer.json")).unwrap();
+    let asm = &l.assembly;
+    let cell = Workcell::for_assembly(asm);
+    let idx = |n: &str| asm.parts.iter().position(|p| p.name == n).unwrap();
+    let stack = [
+        "Base Plate:1",
+        "Friction Facing:1",
+        "Inner assembly:1",
+        "Ring Plate:1",
+        "Ring Plate:2",
+        "Pressure Ring:1",
+    ]
+    .map(idx);
+    let mut start = cell.kitting_poses(asm, &[]);
+    for &k in &stack {
+        start[k] = cell.final_pose(&asm.parts[k]);
+    }
+    let fixed: Vec<bool> = asm.parts.iter().map(|p| p.grounded).collect();
+    let top = stack[5];
+    let mut sunk = Vec::new();
+    for ranked in [false, true] {
+        let mut w = CellWorld::new(asm, &l.analysis, &cell, &start, &fixed);
+        if ranked {
+            for pair in stack.windows(2) {
+                w.rest_on(pair[1], pair[0]);
+            }
+        }
+        w.run(1.0);
+        sunk.push(start[top].translation.z - w.pose(top).unwrap().translation.z);
+    }
+    assert!(sunk[0] > 5e-4, "unranked, the stack sinks: {sunk:?}");
+    assert!(sunk[1] < 1e-4, "ranked, the top sank {} m", sunk[1]);
+}
+
+#[test]
 fn an_attached_part_follows_and_a_detached_one_falls() {
     let l = board();
     let cell = Workcell::default();

@@ -58,6 +58,7 @@ impl CellWorld {
                 RigidBodyBuilder::dynamic()
                     .pose(to_pose(&pose))
                     .can_sleep(false)
+                    .dominance_group(super::rank::LOOSE_DOMINANCE)
                     .additional_mass_properties(MassProperties::new(
                         Vector::ZERO,
                         m,

@@ -103,6 +103,7 @@ impl CellWorld {
                 RigidBodyBuilder::dynamic()
                     .pose(to_pose(&(flange * local)))
                     .can_sleep(false)
+                    .dominance_group(super::rank::LOOSE_DOMINANCE)
                     .additional_mass_properties(MassProperties::new(
                         Vector::ZERO,
                         FINGER_MASS,

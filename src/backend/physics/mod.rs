@@ -15,6 +15,7 @@
 mod arm;
 mod filter;
 mod gripper;
+mod rank;
 
 use std::collections::HashSet;
 
@@ -29,6 +30,7 @@ use crate::model::{Assembly, Shape};
 
 /// Simulation step, seconds.
 pub const DT: f64 = 1.0 / 240.0;
+
 /// Natural frequency of contacts between moving bodies, hertz (twice that against fixed ones).
 const CONTACT_FREQUENCY: f64 = 120.0;
 
@@ -331,6 +333,7 @@ impl CellWorld {
                 .can_sleep(false)
                 .linear_damping(PART_LINEAR_DAMPING)
                 .angular_damping(PART_ANGULAR_DAMPING)
+                .dominance_group(rank::LOOSE_DOMINANCE)
                 .ccd_enabled(true);
             if let (Some(m), Some(i)) = (g.mass, g.inertia) {
                 // At least MIN_MASS, the inertia scaled alike (the same mass distribution).

@@ -53,6 +53,12 @@ impl RapierBackend<'_> {
             self.world()?.set_opening(arm, opening);
             self.settle(0.02)?;
         }
+        // In place and out of the pads: ranked under its parent (`CellWorld::rest_on`).
+        if let Some(&(k, parent)) = part.and_then(|k| self.inserted.iter().find(|(c, _)| *c == k)) {
+            if !removal {
+                self.world()?.rest_on(k, parent);
+            }
+        }
         self.settle(0.3)?;
         if let Some((k, before)) = self.released_at {
             if super::tracing() {
@@ -202,6 +208,7 @@ impl RapierBackend<'_> {
         if let Some((_, joint)) = self.links.remove(&k) {
             self.world()?.detach(joint);
         }
+        self.world()?.loosen(k);
         let inserted = self.inserted.iter().find(|(c, _)| *c == k).copied();
         let part_way = self.inserting.take().filter(|(c, _)| *c == k);
         // Taken off the assembly from its place (the block world's undo), not one that never got

@@ -328,6 +328,9 @@ impl RapierBackend<'_> {
             Some(open),
         )?;
         self.move_straight(arm, &poses::flange_target(&approach.exact, tcp), SLOW)?;
+        // Ranked with the pads before they close on it (a part in place ranks above them:
+        // re-ranked while squeezed, it was kicked out of the hand).
+        self.world()?.loosen(k);
         self.world()?.set_opening(arm, 0.0);
         let mut touching = [false; 2];
         for _ in 0..20 {
@@ -514,6 +517,7 @@ impl RapierBackend<'_> {
             self.world()?.set_opening(arm, stroke);
             self.settle(0.3)?;
             self.world()?.let_go(arm);
+            self.world()?.rest_on(k, onto);
             self.back_off(arm)?;
             // Home, as after a Release: an arm left beside the assembly is hemmed in by what
             // the other arm puts there next.
