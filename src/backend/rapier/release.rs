@@ -137,6 +137,26 @@ impl RapierBackend<'_> {
         self.settle(0.2)
     }
 
+    /// Ranks `k` as loose ([`CellWorld::loosen`](crate::backend::physics::CellWorld::loosen)), taken in hand or off the assembly, and what
+    /// rests on it with it: ranked above it, that would no longer be held up by it.
+    pub(super) fn loosen(&mut self, k: usize) -> Result<(), Failure> {
+        let mut loose = vec![k];
+        let mut i = 0;
+        while let Some(&j) = loose.get(i) {
+            for &(c, p) in &self.inserted {
+                if p == j && !loose.contains(&c) {
+                    loose.push(c);
+                }
+            }
+            i += 1;
+        }
+        let world = self.world()?;
+        for j in loose {
+            world.loosen(j);
+        }
+        Ok(())
+    }
+
     /// Stops the pads squeezing (their motors held where they are) before the grasp joint goes:
     /// a free part let go under the full grip force is levered over by any asymmetry of it.
     pub(super) fn ease_grip(&mut self, arm: usize) -> Result<(), Failure> {
@@ -208,7 +228,7 @@ impl RapierBackend<'_> {
         if let Some((_, joint)) = self.links.remove(&k) {
             self.world()?.detach(joint);
         }
-        self.world()?.loosen(k);
+        self.loosen(k)?;
         let inserted = self.inserted.iter().find(|(c, _)| *c == k).copied();
         let part_way = self.inserting.take().filter(|(c, _)| *c == k);
         // Taken off the assembly from its place (the block world's undo), not one that never got

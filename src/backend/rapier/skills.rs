@@ -328,9 +328,8 @@ impl RapierBackend<'_> {
             Some(open),
         )?;
         self.move_straight(arm, &poses::flange_target(&approach.exact, tcp), SLOW)?;
-        // Ranked with the pads before they close on it (a part in place ranks above them:
-        // re-ranked while squeezed, it was kicked out of the hand).
-        self.world()?.loosen(k);
+        // Ranked with the pads before they close (re-ranked squeezed, a block was kicked out).
+        self.loosen(k)?;
         self.world()?.set_opening(arm, 0.0);
         let mut touching = [false; 2];
         for _ in 0..20 {
