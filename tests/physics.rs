@@ -14,6 +14,18 @@ fn board() -> LoadedDocument {
     import::load_document(Path::new("fixtures/o2ac/peg_board")).unwrap()
 }
 
+/// A fixture document and the default cell for it.
+fn fixture(path: &str) -> (LoadedDocument, Workcell) {
+    let l = import::load_document(Path::new(path)).unwrap();
+    let cell = Workcell::for_assembly(&l.assembly);
+    (l, cell)
+}
+
+/// The index of the part named `name`.
+fn part(asm: &flexasm::model::Assembly, name: &str) -> usize {
+    asm.parts.iter().position(|p| p.name == name).unwrap()
+}
+
 /// Largest translation (m) and rotation (rad) between two poses of each part.
 fn drift(a: &[Isometry3<f64>], b: &[Isometry3<f64>]) -> (f64, f64) {
     a.iter().zip(b).fold((0.0, 0.0), |(t, r), (p, q)| {
@@ -116,10 +128,9 @@ fn a_stack_of_free_discs_ranked_on_each_other_does_not_sink_into_itself() {
     // ring plates and the pressure ring on top, all free. Unranked, the soft contacts let the
     // stack sink 1.02 mm into itself (the inner assembly 0.58 mm into the facing); each part
     // ranked under the one it rests on, it sinks less than 0.1 mm.
-    let l = import::load_document(Path::new("fixtures/thesis/clutch_outer.json")).unwrap();
+    let (l, cell) = fixture("fixtures/thesis/clutch_outer.json");
     let asm = &l.assembly;
-    let cell = Workcell::for_assembly(asm);
-    let idx = |n: &str| asm.parts.iter().position(|p| p.name == n).unwrap();
+    let idx = |n: &str| part(asm, n);
     let stack = [
         "Base Plate:1",
         "Friction Facing:1",
@@ -279,10 +290,9 @@ fn a_pulley_pressed_on_a_shaft_held_by_a_joint_does_not_sag() {
     // set screws delivered in it) pressed on it: under gravity alone the pulley stays on the
     // shaft's axis. With the shaft at the 20 g least mass instead of its 46 g of steel, the
     // solver's slack let the pulley hang 1.2° off it.
-    let l = import::load_document(Path::new("fixtures/thesis/bdu.json")).unwrap();
+    let (l, cell) = fixture("fixtures/thesis/bdu.json");
     let asm = &l.assembly;
-    let cell = Workcell::for_assembly(asm);
-    let idx = |n: &str| asm.parts.iter().position(|p| p.name == n).unwrap();
+    let idx = |n: &str| part(asm, n);
     let shaft = idx("SSFHRT10-75-M4-FC55-G20_s:1");
     let pulley = idx("MBRAC60-2-10_p1:1");
     let delivered = [idx("MBRAC60-2-10_p2:1"), idx("M4x10p3:1"), idx("M4x10p3:2")];
