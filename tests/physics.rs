@@ -14,6 +14,17 @@ fn board() -> LoadedDocument {
     import::load_document(Path::new("fixtures/o2ac/peg_board")).unwrap()
 }
 
+/// The peg board kitted on the default cell with its cap 5 cm above the table instead, and
+/// which parts are fixed (the grounded plate).
+fn cap_in_the_air() -> (LoadedDocument, Workcell, Vec<Isometry3<f64>>, Vec<bool>) {
+    let l = board();
+    let cell = Workcell::default();
+    let mut start = cell.kitting_poses(&l.assembly, &[]);
+    start[2] = Isometry3::translation(0.3, -0.3, 0.05);
+    let fixed: Vec<bool> = l.assembly.parts.iter().map(|p| p.grounded).collect();
+    (l, cell, start, fixed)
+}
+
 /// A fixture document and the default cell for it.
 fn fixture(path: &str) -> (LoadedDocument, Workcell) {
     let l = import::load_document(Path::new(path)).unwrap();
@@ -163,12 +174,8 @@ fn a_stack_of_free_discs_ranked_on_each_other_does_not_sink_into_itself() {
 
 #[test]
 fn an_attached_part_follows_and_a_detached_one_falls() {
-    let l = board();
-    let cell = Workcell::default();
     // The cap held 5 cm above the table by a fixed joint to the (fixed) plate, then let go.
-    let mut start = cell.kitting_poses(&l.assembly, &[]);
-    start[2] = Isometry3::translation(0.3, -0.3, 0.05);
-    let fixed: Vec<bool> = l.assembly.parts.iter().map(|p| p.grounded).collect();
+    let (l, cell, start, fixed) = cap_in_the_air();
     let mut w = CellWorld::new(&l.assembly, &l.analysis, &cell, &start, &fixed);
     let joint = w.attach(0, 2).expect("both parts have bodies");
     w.run(0.5);
@@ -254,13 +261,9 @@ fn a_ur5_holds_under_gravity_and_follows_its_motors() {
 
 #[test]
 fn a_seated_part_leaves_only_the_way_out() {
-    let l = board();
-    let cell = Workcell::default();
     // The cap seated 5 cm above the table on the (fixed) plate, free only to leave upwards: it
     // stays; seated to leave downwards, it falls to the table.
-    let mut start = cell.kitting_poses(&l.assembly, &[]);
-    start[2] = Isometry3::translation(0.3, -0.3, 0.05);
-    let fixed: Vec<bool> = l.assembly.parts.iter().map(|p| p.grounded).collect();
+    let (l, cell, start, fixed) = cap_in_the_air();
     for (out, stays) in [
         (nalgebra::Vector3::z(), true),
         (-nalgebra::Vector3::z(), false),
