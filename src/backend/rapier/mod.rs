@@ -22,6 +22,7 @@ pub mod report;
 mod screw;
 mod skills;
 mod synth;
+mod take;
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
