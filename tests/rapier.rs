@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command as Process;
 
-use flexasm::backend::rapier::{RapierBackend, RapierOptions};
+use flexasm::backend::rapier::{RapierBackend, RapierOptions, SkillOutcome};
 use flexasm::dispatch::{dispatch, Report};
 use flexasm::import::{self, LoadedDocument};
 use flexasm::interpret::{Cell, SkillSequence};
@@ -133,6 +133,41 @@ fn the_perfume_spring_goes_onto_the_straw_held_in_the_air_by_its_end() {
     // Against the straw as it is held (metres and radians).
     let (m, rad) = report.records[2].pose_error.unwrap();
     assert!(m < 1e-3 && rad.to_degrees() < 1.0, "{m} m, {rad} rad");
+}
+
+/// The outer clutch up to its splined hub (skills 1–17, ≈ 143 simulated seconds). Lying in its
+/// tray the hub can only be taken by its side, and so held the palm meets the discs it goes
+/// through; the right arm stands it up on the table, takes it again by its top end and puts it
+/// in within tolerance.
+#[test]
+fn a_part_no_grasp_where_it_lies_puts_in_place_is_stood_up_and_taken_again() {
+    let (kb, graph, loaded, seq, full) = prepared("thesis/clutch_outer.json", 17);
+    let mut backend = backend(&loaded, &full, RapierOptions::default());
+    let report = dispatch(&kb, &graph, &runs(&backend, &seq), &mut backend).unwrap();
+    assert!(report.stop.is_none(), "{:?}", report.stop);
+    assert!(report.left_out.is_empty(), "{:?}", report.left_out);
+    let stood: Vec<&String> = (backend.findings.iter())
+        .filter(|f| f.contains("stood up on the table"))
+        .collect();
+    assert_eq!(stood.len(), 1, "{:?}", backend.findings);
+    assert!(
+        stood[0].starts_with("Splined Hub:1 stood up"),
+        "{}",
+        stood[0]
+    );
+    let hub = |o: &&SkillOutcome| o.part.as_deref() == Some("Splined Hub:1");
+    let grasp = backend.outcomes.iter().find(hub).unwrap();
+    assert_eq!(
+        (grasp.kind.as_str(), grasp.outcome.as_str()),
+        ("Grasp", "ok")
+    );
+    let insert = backend.outcomes.iter().rfind(hub).unwrap();
+    assert_eq!(
+        (insert.kind.as_str(), insert.outcome.as_str()),
+        ("Insert", "ok")
+    );
+    assert!(insert.position_error_mm.unwrap() < 1.0, "{insert:?}");
+    assert!(insert.angle_error_deg.unwrap() < 1.0, "{insert:?}");
 }
 
 /// The whole perfume (11 skills, ≈ 55 simulated seconds): the spring, with the straw let go of

@@ -13,8 +13,8 @@ use std::f64::consts::PI;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 use super::synth::{
-    box_grasps, end_grasps, pads_hold, rests_steadily, side_grasps, stands_on_end, symmetries,
-    BOX_EDGE, END_SHALLOW, MIN_HOLD, SHALLOW,
+    box_grasps, end_grasps, pads_hold, side_grasps, stands_up, symmetries, waits_in_tray, BOX_EDGE,
+    END_SHALLOW, MIN_HOLD, SHALLOW,
 };
 use super::RapierBackend;
 use crate::backend::Failure;
@@ -82,6 +82,13 @@ fn upright(g: &Isometry3<f64>) -> UnitQuaternion<f64> {
     let z = g.rotation * Vector3::z();
     UnitQuaternion::rotation_between(&z, &Vector3::z())
         .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), PI))
+}
+
+/// Whether grasp `g` (about the centre of mass) of a part lying at `pose` comes at it from
+/// above, within 60° of straight down: the hand reaches a part on the table only so.
+pub(super) fn from_above(pose: &Isometry3<f64>, g: &Isometry3<f64>) -> bool {
+    let approach = pose.rotation * g.rotation * -Vector3::z();
+    approach.dot(&-Vector3::z()) >= 0.5
 }
 
 impl RapierBackend<'_> {
@@ -247,7 +254,7 @@ impl RapierBackend<'_> {
         let base = a.base.translation.vector;
         let mut best: Option<(f64, Isometry3<f64>, bool)> = None;
         for g in self.grasp_candidates(k) {
-            if !rests_steadily(p.shape.as_ref(), &upright(&g)) {
+            if !waits_in_tray(p.shape.as_ref(), &upright(&g)) {
                 continue;
             }
             let f = frames.with_grasp(g);
@@ -305,10 +312,10 @@ impl RapierBackend<'_> {
                 for b in side_grasps(pose, *radius, *height, spec.pad[1] / 2.0, depth) {
                     given.push(com.inverse() * b);
                 }
-                // A short one also along its axis (it waits standing in its tray), and a disc
+                // A short one also along its axis (standing: in its tray, or stood up), and a disc
                 // (it lies flat): by its rim from the end face up, the pads also only over its
                 // last millimetres (a pulley pushed onto a shaft that stands out of its back).
-                let standing = stands_on_end(*radius, *height);
+                let standing = stands_up(*radius, *height);
                 if standing || *height < 2.0 * radius {
                     let clear = if standing { 0.0 } else { END_SHALLOW[0] };
                     for b in end_grasps(pose, *height, depth, clear) {
@@ -341,6 +348,40 @@ impl RapierBackend<'_> {
         out
     }
 
+    /// Whether arm `arm` reaches part `k` lying at `pose` with `f` now, collision-free: the
+    /// pre-contact pose, and the grasp pose with the pads open around the part (the straight
+    /// approach between them is the grasp's own sweep; open pads must not land on the part's
+    /// neighbours in the tray). Coming straight down, the pads end at the grasp point, above
+    /// the table, so the table is left out there (a thin part's grasp point is within the
+    /// planner's margin of it); tilted, their lower edges reach below it (a screw dropped on
+    /// its side, taken at a slant, had the pads dig into the table and kick the arm).
+    pub(super) fn reaches_at(
+        &self,
+        arm: usize,
+        k: usize,
+        pose: &Isometry3<f64>,
+        f: &PartFrames,
+    ) -> bool {
+        let p = &self.asm.parts[k];
+        let tcp = self.options.gripper.tcp;
+        poses::grasp_approach(pose, f, super::skills::MARGIN).is_ok_and(|a| {
+            let distant = poses::flange_target(&a.distant, tcp);
+            let exact = poses::flange_target(&a.exact, tcp);
+            let down = (exact.rotation * Vector3::z()).dot(&-Vector3::z());
+            let ignored: &[&str] = if down > 10f64.to_radians().cos() {
+                &[p.name.as_str(), "table"]
+            } else {
+                &[p.name.as_str()]
+            };
+            // Both with the pads as the grasp opens them (a gripper left wide open by the
+            // last release would hit the tray neighbours where the opened one does not).
+            let open = Some(open_width(self, f));
+            self.ik_free_opening(arm, &distant, &[p.name.as_str()], open)
+                .is_ok()
+                && self.ik_free_opening(arm, &exact, ignored, open).is_ok()
+        })
+    }
+
     /// The grasp frames for arm `arm` to take part `k` lying at `pose`: of the candidates that
     /// approach from above (within 60° of straight down) and are reachable without collision
     /// now, the most natural one that also puts the part in place ([`Self::fits_alone`]; with
@@ -370,35 +411,8 @@ impl RapierBackend<'_> {
         // A part in place (held for a screw, taken over from the arm that put it there) is
         // taken from wherever the hand fits: no table under it, and it goes nowhere.
         let in_place = self.in_place(k);
-        let from_above = |g: &Isometry3<f64>| {
-            let approach = pose.rotation * g.rotation * -Vector3::z();
-            in_place || approach.dot(&-Vector3::z()) >= 0.5
-        };
-        // Now: the pre-contact pose, and the grasp pose with the pads open around the part (the
-        // straight approach between them is the grasp's own sweep; open pads must not land on
-        // the part's neighbours in the tray). Coming straight down, the pads end at the grasp
-        // point, above the table, so the table is left out there (a thin part's grasp point is
-        // within the planner's margin of it); tilted, their lower edges reach below it (a
-        // screw dropped on its side, taken at a slant, had the pads dig into the table and
-        // kick the arm).
-        let now = |f: &PartFrames| {
-            poses::grasp_approach(pose, f, super::skills::MARGIN).is_ok_and(|a| {
-                let distant = poses::flange_target(&a.distant, tcp);
-                let exact = poses::flange_target(&a.exact, tcp);
-                let down = (exact.rotation * Vector3::z()).dot(&-Vector3::z());
-                let ignored: &[&str] = if down > 10f64.to_radians().cos() {
-                    &[p.name.as_str(), "table"]
-                } else {
-                    &[p.name.as_str()]
-                };
-                // Both with the pads as the grasp opens them (a gripper left wide open by the
-                // last release would hit the tray neighbours where the opened one does not).
-                let open = Some(open_width(self, f));
-                self.ik_free_opening(arm, &distant, &[p.name.as_str()], open)
-                    .is_ok()
-                    && self.ik_free_opening(arm, &exact, ignored, open).is_ok()
-            })
-        };
+        let from_above = |g: &Isometry3<f64>| in_place || from_above(pose, g);
+        let now = |f: &PartFrames| self.reaches_at(arm, k, pose, f);
         // How naturally the arm holds the part at its final pose: the gripper pointing away
         // from the arm's base (reaching out, not back towards itself).
         let base = self.arms[arm].base.translation.vector;

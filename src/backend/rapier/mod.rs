@@ -17,6 +17,7 @@ mod goals;
 mod grasps;
 mod monitor;
 mod partners;
+mod regrasp;
 mod release;
 pub mod report;
 mod screw;

@@ -10,18 +10,17 @@ use crate::backend::Failure;
 use crate::kinematics::{pose_error, Joints};
 
 /// How far above the table a part taken off the assembly is let go, metres.
-const SET_DOWN: f64 = 5e-4;
+pub(super) const SET_DOWN: f64 = 5e-4;
 /// How much higher than where the hand took it a part never in its place is let go, metres: what
 /// turned in the hand since must not be pressed into the table.
 const LET_FALL: f64 = 0.003;
 /// How high above its place on the table a part is carried before it is lowered, metres.
-const ABOVE: f64 = 0.06;
+pub(super) const ABOVE: f64 = 0.06;
 
 impl RapierBackend<'_> {
     /// Release: open, let go, check that an unsecured part stays put, back off and go home. A
     /// removal first takes the part off the assembly and sets it down where it was kitted.
     pub(super) fn release(&mut self, arm: usize, removal: bool) -> Result<(), Failure> {
-        let stroke = self.options.gripper.stroke;
         let part = self.world()?.held(arm);
         match (removal, part) {
             (true, Some(k)) => self.put_back(arm, k)?,
@@ -44,15 +43,7 @@ impl RapierBackend<'_> {
             self.settle_on_release(arm, k)?;
             self.released_at = self.world.as_ref().and_then(|w| Some((k, w.pose(k)?)));
         }
-        // Open gently, a few millimetres at a time: snapping the pads open kicks a free part.
-        // Only a little wider than the part: a fully open gripper pushes its neighbours away.
-        let mut opening = self.world()?.opening(arm).unwrap_or(0.0);
-        let wide = (opening + RELEASE_CLEARANCE).min(stroke);
-        while opening < wide {
-            opening = (opening + 0.004).min(wide);
-            self.world()?.set_opening(arm, opening);
-            self.settle(0.02)?;
-        }
+        self.open_gently(arm)?;
         // In place and out of the pads: ranked under its parent (`CellWorld::rest_on`).
         if let Some(&(k, parent)) = part.and_then(|k| self.inserted.iter().find(|(c, _)| *c == k)) {
             if !removal {
@@ -102,6 +93,20 @@ impl RapierBackend<'_> {
             if !self.mated(*k, *parent) {
                 self.strayed.insert(*k);
             }
+        }
+        Ok(())
+    }
+
+    /// Opens `arm`'s pads a few millimetres at a time (snapping them open kicks a free part),
+    /// only a little wider than the part (a fully open gripper pushes its neighbours away).
+    pub(super) fn open_gently(&mut self, arm: usize) -> Result<(), Failure> {
+        let stroke = self.options.gripper.stroke;
+        let mut opening = self.world()?.opening(arm).unwrap_or(0.0);
+        let wide = (opening + RELEASE_CLEARANCE).min(stroke);
+        while opening < wide {
+            opening = (opening + 0.004).min(wide);
+            self.world()?.set_opening(arm, opening);
+            self.settle(0.02)?;
         }
         Ok(())
     }
@@ -174,7 +179,11 @@ impl RapierBackend<'_> {
     }
 
     /// Moves the gripper straight along `back` (world) by a few centimetres.
-    fn back_off_along(&mut self, arm: usize, back: &Vector3<f64>) -> Result<(), Failure> {
+    pub(super) fn back_off_along(
+        &mut self,
+        arm: usize,
+        back: &Vector3<f64>,
+    ) -> Result<(), Failure> {
         // 6 cm, or less where the arm would fold into itself or meet something there (a
         // horizontal screw pulled back towards the arm): the move home is planned from there.
         let Some(back) = self.clear_straight(arm, back, &[0.06, 0.04, 0.02], "back off") else {
@@ -296,7 +305,7 @@ impl RapierBackend<'_> {
     /// ends with the arm clear of the cell (judged 1 cm above `down`, without the part: the part
     /// set down and the pads around it are on the table there), then down: the posture nearest
     /// the arm's own after a long carry can have the wrist below the flange.
-    fn over_and_down(
+    pub(super) fn over_and_down(
         &mut self,
         arm: usize,
         above: &Isometry3<f64>,

@@ -84,13 +84,39 @@ pub(super) fn side_grasps(
 /// out by its last 2 mm (the pads' tips 1 mm off the plate once it is tight).
 pub(super) const END_SHALLOW: [f64; 2] = [0.003, 0.002];
 
-/// Whether a cylinder is a small part that stands steadily on an end face (no taller than two
-/// and a half diameters: it tips over only past 22°; no taller than 30 mm: the outer clutch's
-/// 50 mm hub stood up in its tray was in the way of the arm's shoulder) and is more than a
-/// disc (a disc is taken across its diameter from the side): such a part (a screw, a bolt)
-/// can wait standing in its tray and be taken along its axis.
+/// Whether a cylinder stands steadily on an end face: no taller than two and a half diameters
+/// (it tips over only past 22°) and more than a disc (a disc is taken across its diameter from
+/// the side). Such a part can be taken along its axis standing; one that lies in its tray is
+/// stood up on the table for that ([`super::regrasp`]).
+pub(super) fn stands_up(radius: f64, height: f64) -> bool {
+    radius < height && height <= 5.0 * radius
+}
+
+/// Whether a cylinder is a small part that stands up ([`stands_up`]) and is no taller than
+/// 30 mm (the outer clutch's 50 mm hub stood up in its tray was in the way of the arm's
+/// shoulder): such a part (a screw, a bolt) can wait standing in its tray.
 pub(super) fn stands_on_end(radius: f64, height: f64) -> bool {
-    radius < height && height <= 5.0 * radius && height <= 0.03
+    stands_up(radius, height) && height <= 0.03
+}
+
+/// Whether a part turned by `turn` can wait so in its tray: it rests steadily
+/// ([`rests_steadily`]) and is not a tall cylinder standing on an end face (one that stands
+/// up, [`stands_up`], but is no small part, [`stands_on_end`]); a disc lies flat.
+pub(super) fn waits_in_tray(shape: Option<&Shape>, turn: &UnitQuaternion<f64>) -> bool {
+    let tall_standing = match shape {
+        Some(Shape::Cylinder {
+            radius,
+            height,
+            pose,
+        }) => {
+            let axis = (turn * pose.rotation * Vector3::z()).z.abs();
+            axis >= 5f64.to_radians().cos()
+                && stands_up(*radius, *height)
+                && !stands_on_end(*radius, *height)
+        }
+        _ => false,
+    };
+    rests_steadily(shape, turn) && !tall_standing
 }
 
 /// Whether a part turned by `turn` (world from part frame, the frame's orientation only) rests
@@ -334,6 +360,40 @@ mod tests {
             rests_steadily(Some(&block), &tilted),
             "boxes are not judged"
         );
+    }
+
+    #[test]
+    fn a_hub_stands_up_on_the_table_but_waits_lying_in_its_tray() {
+        // The outer clutch's splined hub: radius 12 mm, 50 mm long.
+        let hub = Shape::Cylinder {
+            radius: 0.012,
+            height: 0.05,
+            pose: Isometry3::identity(),
+        };
+        assert!(stands_up(0.012, 0.05), "steady on an end face");
+        assert!(!stands_on_end(0.012, 0.05), "a hub is no screw");
+        let standing = UnitQuaternion::identity();
+        let lying = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), FRAC_PI_2);
+        assert!(rests_steadily(Some(&hub), &standing));
+        assert!(
+            !waits_in_tray(Some(&hub), &standing),
+            "too tall to wait standing"
+        );
+        assert!(waits_in_tray(Some(&hub), &lying));
+        let screw = Shape::Cylinder {
+            radius: 0.0035,
+            height: 0.014,
+            pose: Isometry3::identity(),
+        };
+        assert!(waits_in_tray(Some(&screw), &standing));
+        let gear = Shape::Cylinder {
+            radius: 0.015,
+            height: 0.007,
+            pose: Isometry3::identity(),
+        };
+        assert!(waits_in_tray(Some(&gear), &standing), "a disc lies flat");
+        assert!(!stands_up(0.0015, 0.08), "a straw falls over");
+        assert!(!stands_up(0.03, 0.001), "a disc lies");
     }
 
     #[test]

@@ -8,7 +8,7 @@ use super::skills::{MARGIN, SLOW};
 use super::RapierBackend;
 use crate::backend::Failure;
 use crate::kinematics::pose_error;
-use crate::kinematics::poses;
+use crate::kinematics::poses::{self, PartFrames};
 
 /// A held part moving more than this in the hand counts as a slip, metres. The fixed grasp
 /// joint on the arm's last link gives a few millimetres under fast moves; fine placement
@@ -34,7 +34,18 @@ impl RapierBackend<'_> {
                 -pose.translation.z
             )));
         }
-        let mut frames = self.choose_grasp(arm, k, &pose)?;
+        let (pose, mut frames) = match self.choose_grasp(arm, k, &pose) {
+            Ok(frames) => (pose, frames),
+            // No grasp where it lies puts it in place: stood up on the table, one may.
+            Err(Failure::Unreachable(why)) => match self.regrasp_plan(arm, k, &pose) {
+                Some(plan) => {
+                    let stood = self.stand_up(arm, k, &pose, &plan)?;
+                    (stood, self.choose_grasp(arm, k, &stood)?)
+                }
+                None => return Err(Failure::Unreachable(why)),
+            },
+            Err(f) => return Err(f),
+        };
         let noise = self.options.grasp_noise;
         if noise > 0.0 {
             let (dx, dy) = (
@@ -43,11 +54,37 @@ impl RapierBackend<'_> {
             );
             frames = frames.with_grasp(frames.grasp_about_com * Translation3::new(dx, dy, 0.0));
         }
-        let approach = poses::grasp_approach(&pose, &frames, MARGIN)
+        self.close_on(arm, k, &pose, &frames)?;
+        let held = self.take_up(arm, k, pose);
+        if let Err(f) = &held {
+            // A failed Grasp holds nothing (the dispatcher may leave the part out): a part
+            // taken and then stuck on the way up is let go where it is.
+            if !matches!(f, Failure::Slip(_)) && self.world()?.held(arm) == Some(k) {
+                self.world()?.let_go(arm);
+                let stroke = self.options.gripper.stroke;
+                self.world()?.set_opening(arm, stroke);
+                self.settle(0.5)?;
+            }
+        }
+        held
+    }
+
+    /// The hand to part `k` lying at `pose` as `frames` take it: open, to the pre-contact pose,
+    /// straight in, the pads closed until both touch it (else opened again and backed out: a
+    /// slip), the part held by the grasp joint.
+    pub(super) fn close_on(
+        &mut self,
+        arm: usize,
+        k: usize,
+        pose: &Isometry3<f64>,
+        frames: &PartFrames,
+    ) -> Result<(), Failure> {
+        let name = self.asm.parts[k].name.clone();
+        let approach = poses::grasp_approach(pose, frames, MARGIN)
             .map_err(|e| Failure::Unreachable(format!("{name}: {e}")))?;
         let tcp = self.options.gripper.tcp;
         let stroke = self.options.gripper.stroke;
-        let open = super::grasps::open_width(self, &frames);
+        let open = super::grasps::open_width(self, frames);
         // Planned with the pads at the opening just commanded: a gripper left wide open by the
         // last release would otherwise hit the tray neighbours the opened one clears.
         self.world()?.set_opening(arm, open);
@@ -79,17 +116,7 @@ impl RapierBackend<'_> {
         self.settle(0.1)?;
         self.closed_on = Some(self.world()?.pad_contacts(arm, k));
         self.world()?.hold(arm, k);
-        let held = self.take_up(arm, k, pose);
-        if let Err(f) = &held {
-            // A failed Grasp holds nothing (the dispatcher may leave the part out): a part
-            // taken and then stuck on the way up is let go where it is.
-            if !matches!(f, Failure::Slip(_)) && self.world()?.held(arm) == Some(k) {
-                self.world()?.let_go(arm);
-                self.world()?.set_opening(arm, stroke);
-                self.settle(0.5)?;
-            }
-        }
-        held
+        Ok(())
     }
 
     /// After the pads closed on `k` (lying at `pose`): eases the grip and lifts the part to
