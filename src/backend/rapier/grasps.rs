@@ -1,5 +1,6 @@
-//! Choosing a grasp: the document's grasp poses and their symmetric equivalents, judged by
-//! whether the arm can take the part from where it lies *and* put it in place afterwards.
+//! Choosing a grasp among the candidates ([`super::candidates`]: the document's grasp poses,
+//! the synthesised ones and their symmetric equivalents), judged by whether the arm can take
+//! the part from where it lies *and* put it in place afterwards.
 //!
 //! A grasp fixes the gripper's approach in the part frame, so it also fixes how the arm must
 //! hold the part at its final pose: a grasp that is easy in the tray can need a posture that
@@ -10,16 +11,12 @@
 
 use std::f64::consts::PI;
 
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 
-use super::synth::{
-    box_grasps, end_grasps, pads_hold, side_grasps, stands_up, symmetries, waits_in_tray, BOX_EDGE,
-    END_SHALLOW, MIN_HOLD, SHALLOW,
-};
+use super::synth::waits_in_tray;
 use super::RapierBackend;
 use crate::backend::Failure;
 use crate::kinematics::poses::{self, PartFrames};
-use crate::model::Shape;
 
 /// Spacing of the hand poses checked along an insertion ([`CollisionWorld::hand_sweep`]),
 /// metres: under the thinnest plate a pad could slip through between two of them.
@@ -281,73 +278,6 @@ impl RapierBackend<'_> {
         best.map(|(_, g, room)| (upright(&g), g, room))
     }
 
-    /// Every grasp of part `k` (relative to its centre of mass): the preferred one first, the
-    /// alternatives, their symmetric images, each also turned half a turn about its approach;
-    /// only those that give the pads [`MIN_HOLD`] of the part to hold ([`pads_hold`]).
-    pub(super) fn grasp_candidates(&self, k: usize) -> Vec<Isometry3<f64>> {
-        let p = &self.asm.parts[k];
-        let g = &self.analysis.parts[k];
-        let com = Translation3::from(p.center_of_mass.coords);
-        let mut given = vec![g.grasp_about_com];
-        given.extend(g.alternative_grasps_about_com.iter().copied());
-        // A box can be taken from any face: those grasps join the document's, after them.
-        let depth = (self.options.gripper.pad[2] / 2.0).min(0.015);
-        let spec = &self.options.gripper;
-        match &p.shape {
-            Some(Shape::Box { size, pose }) => {
-                // Also held by less of its end: a part standing 15 mm out of its parent, or
-                // only its last few millimetres (a bearing housing in its plate).
-                for d in [depth, SHALLOW * depth, BOX_EDGE.min(depth)] {
-                    for b in box_grasps(pose, &(size / 2.0), spec.stroke, d) {
-                        given.push(com.inverse() * b);
-                    }
-                }
-            }
-            // A cylinder from its side too: held by its lower part, it leaves its top free.
-            Some(Shape::Cylinder {
-                radius,
-                height,
-                pose,
-            }) if 2.0 * radius <= spec.stroke => {
-                for b in side_grasps(pose, *radius, *height, spec.pad[1] / 2.0, depth) {
-                    given.push(com.inverse() * b);
-                }
-                // A short one also along its axis (standing: in its tray, or stood up), and a disc
-                // (it lies flat): by its rim from the end face up, the pads also only over its
-                // last millimetres (a pulley pushed onto a shaft that stands out of its back).
-                let standing = stands_up(*radius, *height);
-                if standing || *height < 2.0 * radius {
-                    let clear = if standing { 0.0 } else { END_SHALLOW[0] };
-                    for b in end_grasps(pose, *height, depth, clear) {
-                        given.push(com.inverse() * b);
-                    }
-                }
-            }
-            _ => {}
-        }
-        let frames = PartFrames::new(p, g);
-        let holds = |grasp: &Isometry3<f64>| {
-            let e = poses::grasp_target(&Isometry3::identity(), &frames.with_grasp(*grasp));
-            let flange = poses::flange_target(&e, spec.tcp);
-            pads_hold(p.shape.as_ref(), &flange, spec).is_none_or(|h| h >= MIN_HOLD - 1e-9)
-        };
-        given.retain(holds);
-        let mut out = Vec::new();
-        let flip = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), PI);
-        let images: Vec<Isometry3<f64>> = std::iter::once(Isometry3::identity())
-            .chain(symmetries(p.shape.as_ref()))
-            .collect();
-        for grasp in given {
-            for s in &images {
-                // The grasp in the part frame, mapped by the symmetry, back about the COM.
-                let image = com.inverse() * s * com * grasp;
-                out.push(image);
-                out.push(image * flip);
-            }
-        }
-        out
-    }
-
     /// Whether arm `arm` reaches part `k` lying at `pose` with `f` now, collision-free: the
     /// pre-contact pose, and the grasp pose with the pads open around the part (the straight
     /// approach between them is the grasp's own sweep; open pads must not land on the part's
@@ -402,11 +332,7 @@ impl RapierBackend<'_> {
         let all = self.grasp_candidates(k);
         let tried = all.len();
         if all.is_empty() {
-            return Err(Failure::Unreachable(format!(
-                "no grasp gives the pads {:.0} mm of {} to hold steadily (its shape is too thin where they close on it)",
-                MIN_HOLD * 1e3,
-                p.name
-            )));
+            return Err(Failure::Unreachable(self.no_grasp_why(k)));
         }
         // A part in place (held for a screw, taken over from the arm that put it there) is
         // taken from wherever the hand fits: no table under it, and it goes nowhere.
@@ -546,7 +472,7 @@ mod tests {
         let frames = |x: Vector3<f64>| PartFrames {
             center_of_mass: nalgebra::Point3::origin(),
             grasp_about_com: Isometry3::from_parts(
-                Translation3::identity(),
+                nalgebra::Translation3::identity(),
                 UnitQuaternion::rotation_between(&Vector3::x(), &x).unwrap(),
             ),
             bbox_about_com: None,

@@ -12,6 +12,7 @@
 //! ([`RapierOptions`]): kitting pose noise, grasp pose noise, a forced slip.
 
 mod build;
+mod candidates;
 mod drive;
 mod goals;
 mod grasps;

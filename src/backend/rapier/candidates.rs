@@ -1,0 +1,165 @@
+//! Which grasps a part has, judged by the part alone: the document's grasp poses, those
+//! synthesised from its box or cylinder, and their symmetric images, kept where the pads get
+//! enough of the part to hold and the stroke closes on it. Whether an arm can use one, where the
+//! part lies and at its final pose, is [`super::grasps`]'s question.
+
+use std::f64::consts::PI;
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+
+use super::grasps::closed_width;
+use super::synth::{
+    box_grasps, end_grasps, pads_hold, side_grasps, stands_up, symmetries, BOX_EDGE, END_SHALLOW,
+    MIN_HOLD, SHALLOW,
+};
+use super::RapierBackend;
+use crate::kinematics::poses::{self, PartFrames};
+use crate::model::Shape;
+
+impl RapierBackend<'_> {
+    /// Every grasp of part `k` (relative to its centre of mass): the preferred one first, the
+    /// alternatives, their symmetric images, each also turned half a turn about its approach;
+    /// only those that give the pads [`MIN_HOLD`] of the part to hold ([`pads_hold`]) and, for a
+    /// box or cylinder, that the gripper's stroke closes on ([`Self::wider_than_stroke`]).
+    pub(super) fn grasp_candidates(&self, k: usize) -> Vec<Isometry3<f64>> {
+        let p = &self.asm.parts[k];
+        let g = &self.analysis.parts[k];
+        let spec = &self.options.gripper;
+        let com = Translation3::from(p.center_of_mass.coords);
+        let mut given = self.given_grasps(k);
+        let frames = PartFrames::new(p, g);
+        let holds = |grasp: &Isometry3<f64>| {
+            let e = poses::grasp_target(&Isometry3::identity(), &frames.with_grasp(*grasp));
+            let flange = poses::flange_target(&e, spec.tcp);
+            pads_hold(p.shape.as_ref(), &flange, spec).is_none_or(|h| h >= MIN_HOLD - 1e-9)
+        };
+        given.retain(|grasp| holds(grasp) && self.wider_than_stroke(k, grasp).is_none());
+        let mut out = Vec::new();
+        let flip = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), PI);
+        let images: Vec<Isometry3<f64>> = std::iter::once(Isometry3::identity())
+            .chain(symmetries(p.shape.as_ref()))
+            .collect();
+        for grasp in given {
+            for s in &images {
+                // The grasp in the part frame, mapped by the symmetry, back about the COM.
+                let image = com.inverse() * s * com * grasp;
+                out.push(image);
+                out.push(image * flip);
+            }
+        }
+        out
+    }
+
+    /// How wide part `k` is where grasp `g` (about its centre of mass) closes the pads, metres,
+    /// where that is more than the gripper's stroke: the pads open around nothing they can close
+    /// on. Only for a box or cylinder, whose envelope is the part (a mesh's width from its box
+    /// would be too much: a grasp at its rim holds a wall).
+    fn wider_than_stroke(&self, k: usize, g: &Isometry3<f64>) -> Option<f64> {
+        let p = &self.asm.parts[k];
+        if !matches!(p.shape, Some(Shape::Box { .. } | Shape::Cylinder { .. })) {
+            return None;
+        }
+        let width = closed_width(&PartFrames::new(p, &self.analysis.parts[k]).with_grasp(*g));
+        (width > self.options.gripper.stroke + 1e-9).then_some(width)
+    }
+
+    /// Why part `k` has no grasp candidate at all ([`Self::grasp_candidates`]).
+    pub(super) fn no_grasp_why(&self, k: usize) -> String {
+        let p = &self.asm.parts[k];
+        let given = self.given_grasps(k);
+        let widths: Option<Vec<f64>> = (given.iter())
+            .map(|g| self.wider_than_stroke(k, g))
+            .collect();
+        match widths {
+            Some(w) if !w.is_empty() => format!(
+                "no grasp of {} closes on it: it is {:.0} mm across where the pads close, wider than the gripper's {:.0} mm stroke (its {} is a solid envelope, so a grasp at its rim finds no wall to hold: give the part a mesh)",
+                p.name,
+                w.iter().copied().fold(f64::INFINITY, f64::min) * 1e3,
+                self.options.gripper.stroke * 1e3,
+                if matches!(p.shape, Some(Shape::Box { .. })) { "box" } else { "cylinder" },
+            ),
+            _ => format!(
+                "no grasp gives the pads {:.0} mm of {} to hold steadily (its shape is too thin where they close on it)",
+                MIN_HOLD * 1e3,
+                p.name
+            ),
+        }
+    }
+
+    /// The grasps of part `k` before any is judged (relative to its centre of mass): the
+    /// document's, then those synthesised from its box or cylinder.
+    fn given_grasps(&self, k: usize) -> Vec<Isometry3<f64>> {
+        let p = &self.asm.parts[k];
+        let g = &self.analysis.parts[k];
+        let com = Translation3::from(p.center_of_mass.coords);
+        let mut given = vec![g.grasp_about_com];
+        given.extend(g.alternative_grasps_about_com.iter().copied());
+        // A box can be taken from any face: those grasps join the document's, after them.
+        let depth = (self.options.gripper.pad[2] / 2.0).min(0.015);
+        let spec = &self.options.gripper;
+        match &p.shape {
+            Some(Shape::Box { size, pose }) => {
+                // Also held by less of its end: a part standing 15 mm out of its parent, or
+                // only its last few millimetres (a bearing housing in its plate).
+                for d in [depth, SHALLOW * depth, BOX_EDGE.min(depth)] {
+                    for b in box_grasps(pose, &(size / 2.0), spec.stroke, d) {
+                        given.push(com.inverse() * b);
+                    }
+                }
+            }
+            // A cylinder from its side too: held by its lower part, it leaves its top free.
+            Some(Shape::Cylinder {
+                radius,
+                height,
+                pose,
+            }) if 2.0 * radius <= spec.stroke => {
+                for b in side_grasps(pose, *radius, *height, spec.pad[1] / 2.0, depth) {
+                    given.push(com.inverse() * b);
+                }
+                // A short one also along its axis (standing: in its tray, or stood up), and a disc
+                // (it lies flat): by its rim from the end face up, the pads also only over its
+                // last millimetres (a pulley pushed onto a shaft that stands out of its back).
+                let standing = stands_up(*radius, *height);
+                if standing || *height < 2.0 * radius {
+                    let clear = if standing { 0.0 } else { END_SHALLOW[0] };
+                    for b in end_grasps(pose, *height, depth, clear) {
+                        given.push(com.inverse() * b);
+                    }
+                }
+            }
+            _ => {}
+        }
+        given
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_solid_envelope_wider_than_the_stroke_has_no_grasp_and_says_why() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("fixtures/thesis/clutch_outer.json");
+        let loaded = crate::import::load_document(&path).unwrap();
+        let kb = crate::KnowledgeBase::new().unwrap();
+        let s = (kb.insert_assembly(&loaded.assembly, &loaded.analysis, false)).unwrap();
+        let g = kb.resolve_assembly(&s.graph).unwrap();
+        crate::plan::plan_assembly(&kb, &g).unwrap();
+        let cell = crate::interpret::Cell::with_arms(2);
+        let seq = crate::interpret::interpret(&kb, &g, &cell).unwrap();
+        let options = super::super::RapierOptions::default();
+        let b = RapierBackend::for_sequence(&loaded.assembly, &loaded.analysis, &seq, options);
+        let part = |n: &str| (loaded.assembly.parts.iter().position(|p| p.name == n)).unwrap();
+        // The end piece, a 190 mm solid cylinder gripped at its rim in the document.
+        let end = part("End Piece:1");
+        assert!(b.grasp_candidates(end).is_empty());
+        let why = b.no_grasp_why(end);
+        assert!(
+            why.contains("190 mm across") && why.contains("150 mm stroke"),
+            "{why}"
+        );
+        // The hub beside it: across its 24 mm, and by its ends.
+        assert!(!b.grasp_candidates(part("Splined Hub:1")).is_empty());
+    }
+}
