@@ -177,6 +177,47 @@ fn an_effect_the_backend_does_not_confirm_stops_the_run() {
 }
 
 #[test]
+fn a_part_the_hand_let_go_of_to_push_it_home_has_its_release_done_with_the_insertion() {
+    let (kb, g) = switch();
+    let seq = good();
+    flexasm::interpret::write(&kb, &g, &seq).unwrap();
+    let ran = std::cell::RefCell::new(Vec::new());
+    let mut backend = Hooked(
+        SymbolicBackend::new(),
+        |c: &Command, b: &mut SymbolicBackend| {
+            ran.borrow_mut().push(c.index);
+            let mut o = b.execute(c)?;
+            // The pin's insertion ends with the hand empty, the pin pushed home.
+            if c.kind == SkillKind::Insert && c.part.as_deref() == Some("Pin:1") {
+                let release = Command {
+                    kind: SkillKind::Release,
+                    onto: None,
+                    ..c.clone()
+                };
+                o.holding = b.execute(&release)?.holding;
+                o.released = Some("Pin:1".into());
+            }
+            Ok(o)
+        },
+    );
+    let report = dispatch(&kb, &g, &seq, &mut backend).unwrap();
+    assert!(report.stop.is_none(), "{:?}", report.stop);
+    assert_eq!(
+        *ran.borrow(),
+        [1, 2, 3, 4, 6],
+        "the pin's Release is not run again"
+    );
+    let indices: Vec<usize> = report.records.iter().map(|r| r.index).collect();
+    assert_eq!(indices, [1, 2, 3, 4, 5, 6]);
+    let (insert, release) = (&report.records[3], &report.records[4]);
+    assert_eq!(
+        (release.kind, release.outcome.as_str()),
+        (SkillKind::Release, "ok")
+    );
+    assert_eq!((release.start, release.end), (insert.end, insert.end));
+}
+
+#[test]
 fn the_experts_checks_catch_a_broken_skill_list() {
     let grounded = vec!["Case:1".to_string()];
     assert!(checks::check(&good(), &grounded, &[]).is_empty());

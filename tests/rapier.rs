@@ -99,22 +99,42 @@ fn each_fixture_s_first_grasp_holds_its_part_in_physics() {
     }
 }
 
+/// The switch (6 skills, ≈ 52 simulated seconds): its pin ends flush inside the case, so no
+/// grasp can hold it there (the pads around it would be in the case). It is inserted 15 mm
+/// short, let go in its hole and pushed home by the closed pads; the plan's Release of it is
+/// done with that insertion.
 #[test]
-fn parts_no_grasp_can_put_in_place_are_left_out_with_the_reason_and_the_rest_goes_on() {
-    // The switch's pin sits inside the case's envelope over its whole length: every grasp has
-    // the hand in the case at the final pose. The baton is still put in and let go of.
-    let (report, outcomes, _) = run("thesis/switch.json", 6, RapierOptions::default());
+fn the_switch_pin_is_let_go_short_of_its_place_and_pushed_home() {
+    let (kb, graph, loaded, seq, full) = prepared("thesis/switch.json", 6);
+    let mut backend = backend(&loaded, &full, RapierOptions::default());
+    let report = dispatch(&kb, &graph, &runs(&backend, &seq), &mut backend).unwrap();
     assert!(report.stop.is_none(), "{:?}", report.stop);
-    let pin = report.left_out.iter().find(|l| l.part == "Pin:1").unwrap();
-    assert!(pin
-        .why
-        .contains("no grasp of Pin:1 lets the right arm put it in place"));
-    assert!(pin.why.contains("Case:1"), "{}", pin.why);
-    assert_eq!(
-        outcomes.iter().filter(|o| *o == "ok").count(),
-        3,
-        "{outcomes:?}"
+    assert!(report.left_out.is_empty(), "{:?}", report.left_out);
+    assert!(
+        (backend.findings.iter())
+            .any(|f| f.starts_with("Pin:1 let go") && f.contains("pushed home")),
+        "{:?}",
+        backend.findings
     );
+    let insert = (report.records.iter())
+        .rfind(|r| r.kind.name() == "Insert" && r.outcome == "ok")
+        .unwrap();
+    let (m, rad) = insert.pose_error.unwrap();
+    assert!(m < 1e-3 && rad.to_degrees() < 1.0, "{m} m, {rad} rad");
+    // The pin's Release (skill 6) is done with its insertion (skill 4), which let go of it.
+    let release = report.records.iter().find(|r| r.index == 6).unwrap();
+    assert_eq!(
+        (release.kind.name(), release.outcome.as_str()),
+        ("Release", "ok")
+    );
+    assert_eq!(release.start, insert.end);
+    for part in backend.part_outcomes() {
+        assert!(part.position_error_mm.unwrap() < 1.0, "{part:?}");
+    }
+}
+
+#[test]
+fn a_washer_too_thin_for_the_pads_is_left_out_with_the_reason() {
     // The inner clutch's 1 mm plate washer gives the pads too little to hold.
     let (report, _, _) = run("thesis/clutch_inner.json", 1, RapierOptions::default());
     let washer = &report.left_out[0];
@@ -135,17 +155,17 @@ fn the_perfume_spring_goes_onto_the_straw_held_in_the_air_by_its_end() {
     assert!(m < 1e-3 && rad.to_degrees() < 1.0, "{m} m, {rad} rad");
 }
 
-/// The outer clutch up to its splined hub (skills 1–17, ≈ 143 simulated seconds). Lying in its
-/// tray the hub can only be taken by its side, and so held the palm meets the discs it goes
-/// through; the right arm stands it up on the table, takes it again by its top end and puts it
-/// in within tolerance.
+/// The whole outer clutch (36 skills, ≈ 166 simulated seconds). Lying in its tray the hub can
+/// only be taken by its side, and so held the palm meets the discs it goes through; the right
+/// arm stands it up on the table, takes it again by its top end and puts it in within
+/// tolerance. The end piece, a 190 mm solid envelope, is wider than the stroke: it is left out
+/// with that reason, and the six bolts through it with it; the run goes on to its end.
 #[test]
-fn a_part_no_grasp_where_it_lies_puts_in_place_is_stood_up_and_taken_again() {
-    let (kb, graph, loaded, seq, full) = prepared("thesis/clutch_outer.json", 17);
+fn the_outer_clutch_hub_is_stood_up_and_the_end_piece_left_out_as_too_wide() {
+    let (kb, graph, loaded, seq, full) = prepared("thesis/clutch_outer.json", 100);
     let mut backend = backend(&loaded, &full, RapierOptions::default());
     let report = dispatch(&kb, &graph, &runs(&backend, &seq), &mut backend).unwrap();
     assert!(report.stop.is_none(), "{:?}", report.stop);
-    assert!(report.left_out.is_empty(), "{:?}", report.left_out);
     let stood: Vec<&String> = (backend.findings.iter())
         .filter(|f| f.contains("stood up on the table"))
         .collect();
@@ -161,13 +181,34 @@ fn a_part_no_grasp_where_it_lies_puts_in_place_is_stood_up_and_taken_again() {
         (grasp.kind.as_str(), grasp.outcome.as_str()),
         ("Grasp", "ok")
     );
-    let insert = backend.outcomes.iter().rfind(hub).unwrap();
-    assert_eq!(
-        (insert.kind.as_str(), insert.outcome.as_str()),
-        ("Insert", "ok")
-    );
+    let insert = backend
+        .outcomes
+        .iter()
+        .rfind(|o| hub(o) && o.kind == "Insert")
+        .unwrap();
+    assert_eq!(insert.outcome, "ok");
     assert!(insert.position_error_mm.unwrap() < 1.0, "{insert:?}");
     assert!(insert.angle_error_deg.unwrap() < 1.0, "{insert:?}");
+    let out: Vec<&str> = report.left_out.iter().map(|l| l.part.as_str()).collect();
+    assert_eq!(out.len(), 7, "{out:?}");
+    assert_eq!(out[0], "End Piece:1");
+    assert!(
+        report.left_out[0].why.contains("190 mm across"),
+        "{}",
+        report.left_out[0].why
+    );
+    for bolt in &report.left_out[1..] {
+        assert!(bolt.part.starts_with("M5 Allen Bolt"), "{bolt:?}");
+        assert!(
+            bolt.why.contains("goes through End Piece:1"),
+            "{}",
+            bolt.why
+        );
+    }
+    let within = (backend.part_outcomes().iter())
+        .filter(|p| p.position_error_mm.is_some_and(|e| e < 1.0))
+        .count();
+    assert_eq!(within, 8);
 }
 
 /// The whole perfume (11 skills, ≈ 55 simulated seconds): the spring, with the straw let go of

@@ -96,6 +96,10 @@ pub struct Observation {
     /// Position (m) and angle (rad) error of the moved part against the skill's predicted
     /// pose, where the backend measures it.
     pub pose_error: Option<(f64, f64)>,
+    /// A part the acting arm let go of while doing the skill, as its Release would (an
+    /// insertion finished by pushing the part home): the plan's Release of it, the arm's next
+    /// skill, is done with it.
+    pub released: Option<String>,
 }
 
 /// Why a backend could not carry out a skill.

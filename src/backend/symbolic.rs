@@ -48,6 +48,7 @@ impl SymbolicBackend {
             duration,
             poses: BTreeMap::new(),
             pose_error: None,
+            released: None,
         }
     }
 }

@@ -332,6 +332,22 @@ pub fn dispatch(
         };
         clock = done.end;
         records.push(done);
+        // The hand let go of the part as it finished (pushed home): the plan's Release of it,
+        // the arm's next skill, is done with this one.
+        if let Some(part) = &observed.released {
+            if let Some(release) = let_go_first(&command.arm, part, &mut queue) {
+                world.apply_effect(kb, &release)?;
+                records.push(Record {
+                    index: release.index,
+                    kind: release.kind,
+                    arm: command.arm.clone(),
+                    start: clock,
+                    end: clock,
+                    outcome: "ok".into(),
+                    pose_error: None,
+                });
+            }
+        }
         if let Some((at, part, why)) = putting_back.take() {
             if skill.removal && skill.moved() == Some(part.as_str()) {
                 left_out.push(LeftOut { part, at, why });

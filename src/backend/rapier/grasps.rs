@@ -180,6 +180,24 @@ impl RapierBackend<'_> {
         if assumed {
             self.hypothesis.posture.set(None);
         }
+        // Not held where it ends: let go short of its place and pushed home, it may be.
+        let push = !self.hypothesis.held_home.get() && self.pushable(k);
+        if push && failed.as_ref().is_some_and(|m| m.at_final) {
+            let fits_short = |short: &Isometry3<f64>| {
+                let distant = self.insertion_distant(k);
+                at(short, "place").is_none()
+                    && distant.is_none_or(|d| at(&d, "pre-contact pose").is_none())
+                    && distant.is_none_or(|d| {
+                        let scene = self.collision_scene(arm, width);
+                        (scene.world)
+                            .hand_sweep(arm, &flange(&d), &flange(short), &names, SWEEP_STEP)
+                            .is_ok()
+                    })
+            };
+            if self.push_distance(arm, k, &goal, fits_short).is_some() {
+                return None;
+            }
+        }
         if failed.is_some() {
             return failed;
         }

@@ -18,6 +18,7 @@ mod goals;
 mod grasps;
 mod monitor;
 mod partners;
+mod push;
 mod regrasp;
 mod release;
 pub mod report;
@@ -153,6 +154,10 @@ pub struct RapierBackend<'a> {
     /// Parts a Release let go of that did not stay on their parent (not mated with it any
     /// more): no seat for what goes through them.
     strayed: BTreeSet<usize>,
+    /// The part the last skill let go of to push it home ([`Observation::released`]).
+    pushed: Option<usize>,
+    /// Parts taken with a grasp that lets go of them short of their place, to push them home.
+    push_planned: BTreeSet<usize>,
     /// The insertion begun last and not finished (child, parent): a part put back after its
     /// insertion failed part-way comes out the way it was going in.
     inserting: Option<(usize, usize)>,
@@ -215,6 +220,8 @@ impl<'a> RapierBackend<'a> {
             crowded: Vec::new(),
             kitted: Vec::new(),
             strayed: BTreeSet::new(),
+            pushed: None,
+            push_planned: BTreeSet::new(),
             inserting: None,
             picked: HashMap::new(),
             sequence,
@@ -528,6 +535,7 @@ impl<'a> RapierBackend<'a> {
             duration,
             poses,
             pose_error: None,
+            released: None,
         }
     }
 
@@ -571,9 +579,11 @@ impl ExecutionBackend for RapierBackend<'_> {
             .zip(outcome.angle_error_deg)
             .map(|(p, a)| (p * 1e-3, a.to_radians()));
         self.outcomes.push(outcome);
+        let released = self.pushed.take().map(|k| self.asm.parts[k].name.clone());
         result?;
         Ok(Observation {
             pose_error,
+            released,
             ..self.observe(end - start)
         })
     }

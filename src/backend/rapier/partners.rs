@@ -29,6 +29,9 @@ pub(super) struct Hypothesis {
     pub posture: Cell<Option<(usize, Joints)>>,
     /// An arm assumed to have let go of its part.
     pub let_go: Cell<Option<usize>>,
+    /// Only grasps that hold the part where it ends count, none that lets go of it short of its
+    /// place to push it home ([`super::push`]): tried first.
+    pub held_home: Cell<bool>,
 }
 
 /// Where the plan has one arm hold a part while the other arm puts a part on it.

@@ -309,6 +309,14 @@ impl RapierBackend<'_> {
         // by its end cap): from where it is, not backed out past what is around it.
         let (dp, da) = pose_error(&seen, &target);
         let again = kind == SkillKind::Insert && self.inserted.contains(&(k, onto));
+        // Not held where it ends (the switch's pin, flush in its case): let go short of its
+        // place, then pushed home.
+        let push = (kind == SkillKind::Insert && self.push_planned.contains(&k))
+            .then(|| self.push_short(arm, k, &target, &flange_for))
+            .flatten();
+        let place = push.map_or(target, |d| {
+            Translation3::from(-axis.into_inner() * d) * target
+        });
         if kind != SkillKind::Shift && !(again && dp < 5e-3 && da < 5f64.to_radians()) {
             let distance = self.approach_distance(k, onto);
             let distant = flange_for(&(Translation3::from(-axis.into_inner() * distance) * target));
@@ -338,13 +346,16 @@ impl RapierBackend<'_> {
             self.place_precisely(arm, k, &start)?;
             self.turn(arm, &point, &axis, 1.0)?;
         } else {
-            self.move_straight(arm, &flange_for(&target), SLOW)?;
+            self.move_straight(arm, &flange_for(&place), SLOW)?;
         }
-        self.place_precisely(arm, k, &target)?;
+        self.place_precisely(arm, k, &place)?;
         self.inserted.insert((k, onto));
         self.inserting = None;
         self.placed_in.insert(k, self.snapshot);
         self.loosened.remove(&k);
+        if let Some(d) = push {
+            return self.push_home(arm, k, onto, &target, d);
+        }
         self.secure(k, onto, kind == SkillKind::Screw)?;
         if kind == SkillKind::Screw {
             // Tight: the screw skill lets go and backs off along the gripper's approach.
@@ -366,7 +377,7 @@ impl RapierBackend<'_> {
     /// relation or a press fit get a fixed joint at the exact assembled pose; a part whose
     /// contacts with its parent are filtered is seated (free only to leave along its axis);
     /// anything else stays a free body resting on its contacts.
-    fn secure(&mut self, k: usize, onto: usize, screwed: bool) -> Result<(), Failure> {
+    pub(super) fn secure(&mut self, k: usize, onto: usize, screwed: bool) -> Result<(), Failure> {
         let relative = self.relative(k, onto);
         let r = self.relation_either(k, onto);
         let fixed = screwed

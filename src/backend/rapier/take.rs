@@ -34,18 +34,29 @@ impl RapierBackend<'_> {
                 -pose.translation.z
             )));
         }
-        let (pose, mut frames) = match self.choose_grasp(arm, k, &pose) {
+        // A grasp that holds it where it ends, first as it lies, then stood up on the table;
+        // else one that lets go of it short of its place, to push it home.
+        let (pose, mut frames) = match self.held_home(|b| b.choose_grasp(arm, k, &pose)) {
             Ok(frames) => (pose, frames),
-            // No grasp where it lies puts it in place: stood up on the table, one may.
-            Err(Failure::Unreachable(why)) => match self.regrasp_plan(arm, k, &pose) {
-                Some(plan) => {
-                    let stood = self.stand_up(arm, k, &pose, &plan)?;
-                    (stood, self.choose_grasp(arm, k, &stood)?)
+            Err(Failure::Unreachable(why)) => {
+                match self.held_home(|b| b.regrasp_plan(arm, k, &pose)) {
+                    Some(plan) => {
+                        let stood = self.stand_up(arm, k, &pose, &plan)?;
+                        (stood, self.held_home(|b| b.choose_grasp(arm, k, &stood))?)
+                    }
+                    None => match self.choose_grasp(arm, k, &pose) {
+                        Ok(frames) => (pose, frames),
+                        Err(_) => return Err(Failure::Unreachable(why)),
+                    },
                 }
-                None => return Err(Failure::Unreachable(why)),
-            },
+            }
             Err(f) => return Err(f),
         };
+        if self.held_home(|b| b.fits_alone(arm, k, &frames)) {
+            self.push_planned.remove(&k);
+        } else {
+            self.push_planned.insert(k);
+        }
         let noise = self.options.grasp_noise;
         if noise > 0.0 {
             let (dx, dy) = (
