@@ -317,3 +317,22 @@ fn a_pulley_pressed_on_a_shaft_held_by_a_joint_does_not_sag() {
     let off = (on_shaft.inverse() * now).rotation.angle().to_degrees();
     assert!(off < 0.5, "the pulley hangs {off:.2}° off its shaft");
 }
+
+#[test]
+fn a_hub_stood_up_on_the_table_stays_where_it_stands() {
+    // The outer clutch's splined hub (r 12, h 50 mm) stood on its end, as a regrasp leaves it.
+    let (l, cell) = fixture("fixtures/thesis/clutch_outer.json");
+    let hub = part(&l.assembly, "Splined Hub:1");
+    let mut start = cell.kitting_poses(&l.assembly, &[]);
+    let com = l.assembly.parts[hub].center_of_mass.coords;
+    start[hub] = Isometry3::translation(0.4, -0.3, 0.025) * nalgebra::Translation3::from(-com);
+    let fixed: Vec<bool> = l.assembly.parts.iter().map(|p| p.grounded).collect();
+    let mut w = CellWorld::new(&l.assembly, &l.analysis, &cell, &start, &fixed);
+    w.run(0.5);
+    let settled = w.pose(hub).unwrap();
+    w.run(5.0);
+    // As a bare 24-sided prism it walked 4.3 mm in those 5 s.
+    let d = settled.inverse() * w.pose(hub).unwrap();
+    assert!(d.translation.vector.norm() < 0.5e-3, "{d}");
+    assert!(d.rotation.angle() < 0.1f64.to_radians(), "{d}");
+}
