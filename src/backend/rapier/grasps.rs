@@ -180,7 +180,8 @@ impl RapierBackend<'_> {
         if assumed {
             self.hypothesis.posture.set(None);
         }
-        // Not held where it ends: let go short of its place and pushed home, it may be.
+        // Where the hand cannot hold it at its place, it may let go short of it and push it
+        // home ([`super::push`]).
         let push = !self.hypothesis.held_home.get() && self.pushable(k);
         if push && failed.as_ref().is_some_and(|m| m.at_final) {
             let fits_short = |short: &Isometry3<f64>| {
