@@ -19,8 +19,8 @@ use crate::model::RelationKind;
 /// metres: the least that frees the hand is used.
 const PUSH_STEP: f64 = 0.0025;
 
-/// How much of a pushed part stays in its guide where it is let go, at least, metres (the switch's pin
-/// let go 15 mm short has 5 mm in the case's side wall).
+/// How much of a pushed part stays in its guide where it is let go, at least, metres (the
+/// switch's pin let go 15 mm short has 5 mm in the case's side wall).
 const PUSH_GUIDED: f64 = 0.004;
 
 /// How far behind the part's trailing face the closed pads start their push, metres.
