@@ -135,31 +135,21 @@ impl RapierBackend<'_> {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use super::super::test_support::with_backend;
 
     #[test]
     fn a_solid_envelope_wider_than_the_stroke_has_no_grasp_and_says_why() {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("fixtures/thesis/clutch_outer.json");
-        let loaded = crate::import::load_document(&path).unwrap();
-        let kb = crate::KnowledgeBase::new().unwrap();
-        let s = (kb.insert_assembly(&loaded.assembly, &loaded.analysis, false)).unwrap();
-        let g = kb.resolve_assembly(&s.graph).unwrap();
-        crate::plan::plan_assembly(&kb, &g).unwrap();
-        let cell = crate::interpret::Cell::with_arms(2);
-        let seq = crate::interpret::interpret(&kb, &g, &cell).unwrap();
-        let options = super::super::RapierOptions::default();
-        let b = RapierBackend::for_sequence(&loaded.assembly, &loaded.analysis, &seq, options);
-        let part = |n: &str| (loaded.assembly.parts.iter().position(|p| p.name == n)).unwrap();
-        // The end piece, a 190 mm solid cylinder gripped at its rim in the document.
-        let end = part("End Piece:1");
-        assert!(b.grasp_candidates(end).is_empty());
-        let why = b.no_grasp_why(end);
-        assert!(
-            why.contains("190 mm across") && why.contains("150 mm stroke"),
-            "{why}"
-        );
-        // The hub beside it: across its 24 mm, and by its ends.
-        assert!(!b.grasp_candidates(part("Splined Hub:1")).is_empty());
+        with_backend("fixtures/thesis/clutch_outer.json", |b, part| {
+            // The end piece, a 190 mm solid cylinder gripped at its rim in the document.
+            let end = part("End Piece:1");
+            assert!(b.grasp_candidates(end).is_empty());
+            let why = b.no_grasp_why(end);
+            assert!(
+                why.contains("190 mm across") && why.contains("150 mm stroke"),
+                "{why}"
+            );
+            // The hub beside it: across its 24 mm, and by its ends.
+            assert!(!b.grasp_candidates(part("Splined Hub:1")).is_empty());
+        });
     }
 }

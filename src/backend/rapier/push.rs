@@ -109,14 +109,21 @@ impl RapierBackend<'_> {
         goal: &Isometry3<f64>,
         hand_fits: impl Fn(&Isometry3<f64>) -> bool,
     ) -> Option<f64> {
-        let (parent, _) = self.first_parent(k)?;
-        let axis = self.insertion_axis(k, parent).into_inner();
+        let axis = self.push_axis(k)?;
         let most = self.extent_along(k, goal, &axis) - PUSH_GUIDED;
         let steps = (most / PUSH_STEP).floor() as usize;
         (1..=steps).map(|i| i as f64 * PUSH_STEP).find(|&d| {
             let short = Translation3::from(-axis * d) * goal;
             hand_fits(&short) && self.push_turn(arm, k, goal, &axis, d).is_some()
         })
+    }
+
+    /// The direction (world) of part `k`'s first insertion, with its parent where it will be
+    /// then (the cell may not be built yet: kitting turns are chosen before).
+    fn push_axis(&self, k: usize) -> Option<Vector3<f64>> {
+        let (parent, at) = self.first_parent(k)?;
+        let local = self.insertion_axis_local(k, parent, self.snapshot)?;
+        Some(at.rotation * local.into_inner())
     }
 
     /// The length of part `k` at `pose` along `axis` (world), from its bounding box.
@@ -265,5 +272,45 @@ impl RapierBackend<'_> {
         ));
         let home = self.arms[arm].home;
         self.move_joints(arm, &home)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_support::with_backend;
+    use super::*;
+
+    #[test]
+    fn the_closed_pads_push_the_switch_pin_by_its_trailing_face_along_its_axis() {
+        with_backend("fixtures/thesis/switch.json", |b, part| {
+            let (pin, baton) = (part("Pin:1"), part("Baton:1"));
+            // The pin goes in last and is let go right after; the baton bears the pin.
+            assert!(b.pushable(pin));
+            assert!(!b.pushable(baton));
+            let goal = b.insertion_goal(pin);
+            let axis = b.push_axis(pin).unwrap();
+            // Along the pin's own axis (its frame's Z).
+            assert!(
+                (goal.rotation * Vector3::z() - axis).norm() < 1e-9,
+                "{axis}"
+            );
+            // 20 mm long along its axis, its frame at its middle.
+            let length = b.extent_along(pin, &goal, &axis);
+            assert!((length - 0.02).abs() < 1e-6, "{length}");
+            let tcp = b.options.gripper.tcp;
+            for turn in 0..PUSH_TURNS {
+                let flange = b.push_flange(pin, &goal, &axis, turn, 0.0).unwrap();
+                let e = poses::end_effector_of(&flange, tcp);
+                // The tool centre point on the trailing face's centre, approaching along the axis.
+                let face = goal.translation.vector - axis * 0.01;
+                assert!((e.translation.vector - face).norm() < 1e-9, "{e}");
+                assert!((e.rotation * Vector3::x() - axis).norm() < 1e-9, "{e}");
+                // Backed off: the same, `back` behind it.
+                let back = b.push_flange(pin, &goal, &axis, turn, 0.02).unwrap();
+                let e2 = poses::end_effector_of(&back, tcp);
+                let behind = face - axis * 0.02;
+                assert!((e2.translation.vector - behind).norm() < 1e-9, "{e2}");
+            }
+        });
     }
 }
