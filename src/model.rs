@@ -128,6 +128,27 @@ pub struct Aabb {
     pub max: Point3<f64>,
 }
 
+impl Aabb {
+    /// The axis-aligned box around this one moved by `pose` (its eight corners).
+    pub fn transformed(&self, pose: &Isometry3<f64>) -> Aabb {
+        let mut min = Point3::new(f64::INFINITY, f64::INFINITY, f64::INFINITY);
+        let mut max = -min;
+        for corner in 0..8 {
+            let pick =
+                |axis: usize, lo: f64, hi: f64| if corner >> axis & 1 == 0 { lo } else { hi };
+            let p = pose
+                * Point3::new(
+                    pick(0, self.min.x, self.max.x),
+                    pick(1, self.min.y, self.max.y),
+                    pick(2, self.min.z, self.max.z),
+                );
+            min = min.inf(&p);
+            max = max.sup(&p);
+        }
+        Aabb { min, max }
+    }
+}
+
 /// The twelve relation kinds of the thesis (Sec. 2.9.3): six joints, six constraints.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[allow(missing_docs)]

@@ -77,20 +77,7 @@ fn turned_box(part: &Part, rotation: &UnitQuaternion<f64>) -> Aabb {
         min: Point3::new(-0.01, -0.01, -0.01),
         max: Point3::new(0.01, 0.01, 0.01),
     });
-    let mut min = Point3::new(f64::INFINITY, f64::INFINITY, f64::INFINITY);
-    let mut max = -min;
-    for corner in 0..8 {
-        let pick = |axis: usize, lo: f64, hi: f64| if corner >> axis & 1 == 0 { lo } else { hi };
-        let p = rotation
-            * Point3::new(
-                pick(0, b.min.x, b.max.x),
-                pick(1, b.min.y, b.max.y),
-                pick(2, b.min.z, b.max.z),
-            );
-        min = min.inf(&p);
-        max = max.sup(&p);
-    }
-    Aabb { min, max }
+    b.transformed(&Isometry3::from_parts(Translation3::identity(), *rotation))
 }
 
 /// The kitting orientation of `part`: its document kitting pose's, else the turn that points

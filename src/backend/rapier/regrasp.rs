@@ -186,21 +186,8 @@ impl RapierBackend<'_> {
 
     /// Part `k`'s bounding box at `pose`, in world axes.
     fn world_box(&self, k: usize, pose: &Isometry3<f64>) -> Option<(Point3<f64>, Point3<f64>)> {
-        let b = self.asm.parts[k].bounding_box?;
-        let mut lo = Point3::new(f64::INFINITY, f64::INFINITY, f64::INFINITY);
-        let mut hi = -lo;
-        for corner in 0..8 {
-            let pick = |axis: usize, a: f64, b: f64| if corner >> axis & 1 == 0 { a } else { b };
-            let c = pose
-                * Point3::new(
-                    pick(0, b.min.x, b.max.x),
-                    pick(1, b.min.y, b.max.y),
-                    pick(2, b.min.z, b.max.z),
-                );
-            lo = lo.inf(&c);
-            hi = hi.sup(&c);
-        }
-        Some((lo, hi))
+        let b = self.asm.parts[k].bounding_box?.transformed(pose);
+        Some((b.min, b.max))
     }
 
     /// Whether arm `arm` holding `k` with `f` reaches `stand` on the table and the pose
