@@ -184,12 +184,11 @@ impl RapierBackend<'_> {
         // home ([`super::push`]).
         let push = !self.hypothesis.held_home.get() && self.pushable(k);
         if push && failed.as_ref().is_some_and(|m| m.at_final) {
+            let (distant, scene) = (self.insertion_distant(k), self.collision_scene(arm, width));
             let fits_short = |short: &Isometry3<f64>| {
-                let distant = self.insertion_distant(k);
                 at(short, "place").is_none()
                     && distant.is_none_or(|d| at(&d, "pre-contact pose").is_none())
                     && distant.is_none_or(|d| {
-                        let scene = self.collision_scene(arm, width);
                         (scene.world)
                             .hand_sweep(arm, &flange(&d), &flange(short), &names, SWEEP_STEP)
                             .is_ok()

@@ -68,6 +68,11 @@ impl RapierBackend<'_> {
             return None;
         }
         let p = &self.asm.parts[k];
+        // Stood up turned as it is assembled: about the vertical that changes nothing here.
+        let assembled = self.insertion_goal(k).rotation;
+        if !rests_steadily(p.shape.as_ref(), &assembled) {
+            return None;
+        }
         let frames = PartFrames::new(p, &self.analysis.parts[k]);
         let all: Vec<PartFrames> = (self.grasp_candidates(k).into_iter())
             .map(|g| frames.with_grasp(g))
@@ -77,6 +82,9 @@ impl RapierBackend<'_> {
             self.fits_alone(arm, k, f) || self.with_other_arm_gone(arm, |b| b.fits_alone(arm, k, f))
         };
         let puts: Vec<&PartFrames> = all.iter().filter(fits).collect();
+        if puts.is_empty() {
+            return None;
+        }
         let takes: Vec<&PartFrames> = (all.iter())
             .filter(|f| from_above(pose, &f.grasp_about_com) && self.reaches_at(arm, k, pose, f))
             .collect();
@@ -88,10 +96,6 @@ impl RapierBackend<'_> {
                 takes.len()
             );
         }
-        if puts.is_empty() {
-            return None;
-        }
-        let assembled = self.insertion_goal(k).rotation;
         for spot in self.standing_spots(arm, k, pose) {
             for i in 0..YAWS {
                 let yaw = UnitQuaternion::from_axis_angle(
@@ -99,9 +103,6 @@ impl RapierBackend<'_> {
                     i as f64 * TAU / YAWS as f64,
                 );
                 let turn = yaw * assembled;
-                if !rests_steadily(p.shape.as_ref(), &turn) {
-                    continue;
-                }
                 let slot = Isometry3::from_parts(Translation3::from(spot), turn);
                 let stand = self.cell.put_back(p, &slot, &turn, SET_DOWN);
                 if !self.free_for(k, &stand) {

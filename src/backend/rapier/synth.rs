@@ -103,19 +103,9 @@ pub(super) fn stands_on_end(radius: f64, height: f64) -> bool {
 /// ([`rests_steadily`]) and is not a tall cylinder standing on an end face (one that stands
 /// up, [`stands_up`], but is no small part, [`stands_on_end`]); a disc lies flat.
 pub(super) fn waits_in_tray(shape: Option<&Shape>, turn: &UnitQuaternion<f64>) -> bool {
-    let tall_standing = match shape {
-        Some(Shape::Cylinder {
-            radius,
-            height,
-            pose,
-        }) => {
-            let axis = (turn * pose.rotation * Vector3::z()).z.abs();
-            axis >= 5f64.to_radians().cos()
-                && stands_up(*radius, *height)
-                && !stands_on_end(*radius, *height)
-        }
-        _ => false,
-    };
+    let tall_standing = cylinder_turned(shape, turn).is_some_and(|(radius, height, axis)| {
+        axis >= UPRIGHT.cos() && stands_up(radius, height) && !stands_on_end(radius, height)
+    });
     rests_steadily(shape, turn) && !tall_standing
 }
 
@@ -124,17 +114,29 @@ pub(super) fn waits_in_tray(shape: Option<&Shape>, turn: &UnitQuaternion<f64>) -
 /// side if it is no disc (at least a diameter long: a disc stood on its rim rolls away, as the
 /// BDU's gear did off the table); a mesh as the document lays it out (not judged).
 pub(super) fn rests_steadily(shape: Option<&Shape>, turn: &UnitQuaternion<f64>) -> bool {
+    cylinder_turned(shape, turn).is_none_or(|(radius, height, axis)| {
+        axis >= UPRIGHT.cos() || (axis <= UPRIGHT.sin() && height >= 2.0 * radius)
+    })
+}
+
+/// How far from level or upright a cylinder may be and still count as lying or standing,
+/// radians.
+const UPRIGHT: f64 = 5.0 * std::f64::consts::PI / 180.0;
+
+/// A cylinder's radius, height and how upright it is turned by `turn` (the absolute vertical
+/// component of its axis: 1 standing, 0 lying); `None` for any other shape.
+fn cylinder_turned(shape: Option<&Shape>, turn: &UnitQuaternion<f64>) -> Option<(f64, f64, f64)> {
     match shape {
         Some(Shape::Cylinder {
             radius,
             height,
             pose,
-        }) => {
-            let axis = (turn * pose.rotation * Vector3::z()).z.abs();
-            let tilt = 5f64.to_radians();
-            axis >= tilt.cos() || (axis <= tilt.sin() && *height >= 2.0 * radius)
-        }
-        _ => true,
+        }) => Some((
+            *radius,
+            *height,
+            (turn * pose.rotation * Vector3::z()).z.abs(),
+        )),
+        _ => None,
     }
 }
 
