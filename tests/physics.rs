@@ -336,3 +336,24 @@ fn a_hub_stood_up_on_the_table_stays_where_it_stands() {
     assert!(d.translation.vector.norm() < 0.5e-3, "{d}");
     assert!(d.rotation.angle() < 0.1f64.to_radians(), "{d}");
 }
+
+#[test]
+fn a_hand_taking_a_second_part_lets_go_of_the_first() {
+    use flexasm::backend::physics::GripperSpec;
+    let (l, cell, start, fixed) = cap_in_the_air();
+    let mut w = CellWorld::new(&l.assembly, &l.analysis, &cell, &start, &fixed);
+    let (name, base) = cell.arm_bases[0].clone();
+    let h = std::f64::consts::FRAC_PI_2;
+    let arm = w.add_arm(&name, base, [0.0, -h, h, -h, -h, 0.0]);
+    w.add_gripper(arm, GripperSpec::default());
+    // The cap, 5 cm above the table, held where it is; then the peg on the table taken instead.
+    assert!(w.hold(arm, 2));
+    w.run(0.3);
+    assert!(w.pose(2).unwrap().translation.z > 0.045, "held up");
+    assert!(w.hold(arm, 1));
+    assert_eq!(w.held(arm), Some(1));
+    w.run(1.0);
+    // No joint left behind carries the cap: it fell onto the table.
+    let cap = w.pose(2).unwrap();
+    assert!(cap.translation.z.abs() < 2e-3, "{cap:?}");
+}

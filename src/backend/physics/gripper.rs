@@ -261,9 +261,12 @@ impl CellWorld {
         out
     }
 
-    /// Attaches `part` to arm `arm`'s flange where it is now (a grasp).
+    /// Attaches `part` to arm `arm`'s flange where it is now (a grasp). A hand holds one part:
+    /// whatever it held before is let go of first, so no joint is left behind to carry it
+    /// along unseen (holding the same part again re-attaches it where it is now).
     pub fn hold(&mut self, arm: usize, part: usize) -> bool {
         let flange = self.arms[arm].links[5];
+        self.let_go(arm);
         let Some(part_body) = self.bodies.get(part).copied().flatten() else {
             return false;
         };
