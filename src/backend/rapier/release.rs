@@ -44,11 +44,10 @@ impl RapierBackend<'_> {
             self.released_at = self.world.as_ref().and_then(|w| Some((k, w.pose(k)?)));
         }
         self.open_gently(arm)?;
-        // In place and out of the pads: ranked under its parent (`CellWorld::rest_on`).
-        if let Some(&(k, parent)) = part.and_then(|k| self.inserted.iter().find(|(c, _)| *c == k)) {
-            if !removal {
-                self.world()?.rest_on(k, parent);
-            }
+        // In place and out of the pads: ranked under its parent (`CellWorld::rest_on`), and
+        // what is on it under it again.
+        if let (Some(k), false) = (part, removal) {
+            self.rank_in_place(k)?;
         }
         self.settle(0.3)?;
         if let Some((k, before)) = self.released_at {
@@ -158,6 +157,35 @@ impl RapierBackend<'_> {
         let world = self.world()?;
         for j in loose {
             world.loosen(j);
+        }
+        Ok(())
+    }
+
+    /// Ranks part `k`, if it is in place, under its parent again, and what was put on it and
+    /// is not in a hand under that ([`CellWorld::rest_on`](crate::backend::physics::CellWorld::rest_on)),
+    /// parents first: taking `k` in hand ranked them all loose ([`Self::loosen`]), and a stack
+    /// left loose sinks into itself under its soft contacts once the hand is gone.
+    pub(super) fn rank_in_place(&mut self, k: usize) -> Result<(), Failure> {
+        let held: Vec<usize> = (0..self.arms.len())
+            .filter_map(|a| self.world.as_ref()?.held(a))
+            .collect();
+        let mut order = vec![k];
+        let mut i = 0;
+        while let Some(&j) = order.get(i) {
+            for &(c, p) in &self.inserted {
+                if p == j && !order.contains(&c) && !held.contains(&c) && !self.strayed.contains(&c)
+                {
+                    order.push(c);
+                }
+            }
+            i += 1;
+        }
+        let ranked: Vec<(usize, usize)> = (order.into_iter())
+            .filter_map(|j| self.inserted.iter().find(|(c, _)| *c == j).copied())
+            .collect();
+        let world = self.world()?;
+        for (child, parent) in ranked {
+            world.rest_on(child, parent);
         }
         Ok(())
     }

@@ -118,6 +118,8 @@ impl RapierBackend<'_> {
         }
         if touching != [true, true] {
             self.world()?.set_opening(arm, stroke);
+            // Not taken: a part in place, and what is on it, rank as they did.
+            self.rank_in_place(k)?;
             self.settle(0.3)?;
             self.move_straight(arm, &poses::flange_target(&approach.distant, tcp), SLOW)?;
             return Err(Failure::Slip(format!(
