@@ -145,6 +145,14 @@ impl ArmModel {
     /// column, 1…6 the links moved by joints 1…6 (a link may have several shapes), [`TOOL`] the
     /// tool's shapes. See [`ArmModel`] for the approximation.
     pub fn shapes(&self, q: &Joints) -> Vec<(usize, Isometry3<f64>, SharedShape)> {
+        self.shapes_and_flange(q).0
+    }
+
+    /// [`Self::shapes`] and the flange's world pose, from one forward kinematics pass.
+    fn shapes_and_flange(
+        &self,
+        q: &Joints,
+    ) -> (Vec<(usize, Isometry3<f64>, SharedShape)>, Isometry3<f64>) {
         let ur = &self.ur;
         let f = ur.frames(q);
         let w = |k: usize| self.base * f[k];
@@ -170,7 +178,7 @@ impl ArmModel {
         out.extend(tool.map(|(pose, shape)| (TOOL, flange * pose, shape.clone())));
         let pads = self.pads.iter();
         out.extend(pads.map(|(pose, shape)| (PADS, flange * pose, shape.clone())));
-        out
+        (out, flange)
     }
 }
 
@@ -249,8 +257,7 @@ impl CollisionWorld {
         if !valid || !finite_pose(&arm.base) {
             return None;
         }
-        let flange = arm.base * arm.ur.forward(q);
-        let shapes = arm.shapes(q);
+        let (shapes, flange) = arm.shapes_and_flange(q);
         if !shapes.iter().all(|(_, iso, _)| finite_pose(iso)) {
             return None; // a non-finite tool pose
         }
@@ -286,6 +293,10 @@ impl CollisionWorld {
         };
         if !a.aabb.loosened(margin).intersects(&b.aabb) {
             return false;
+        }
+        // Two primitives: measured in millimetres, where parry is exact ([`super::exact`]).
+        if let Some(close) = super::exact::close(&a.pose, &*a.shape, &b.pose, &*b.shape, margin) {
+            return close;
         }
         if margin > 0.0 {
             // `contact` with the margin as its prediction, not `distance`: parry 0.31's

@@ -27,6 +27,7 @@
 #![deny(missing_docs)]
 
 mod collision;
+mod exact;
 mod rrt;
 mod trajectory;
 
