@@ -26,6 +26,8 @@ mod screw;
 mod skills;
 mod synth;
 mod take;
+#[cfg(test)]
+mod test_support;
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
@@ -586,33 +588,5 @@ impl ExecutionBackend for RapierBackend<'_> {
             released,
             ..self.observe(end - start)
         })
-    }
-}
-
-/// Test set-up shared by the backend's unit tests.
-#[cfg(test)]
-pub(super) mod test_support {
-    use super::{RapierBackend, RapierOptions};
-    use crate::model::Assembly;
-
-    /// Runs `then` on the backend for a thesis fixture (imported, planned, interpreted for two
-    /// arms; no cell built), with a lookup of part indices by name.
-    pub fn with_backend<T>(
-        fixture: &str,
-        then: impl FnOnce(&RapierBackend<'_>, &dyn Fn(&str) -> usize) -> T,
-    ) -> T {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(fixture);
-        let loaded = crate::import::load_document(&path).unwrap();
-        let kb = crate::KnowledgeBase::new().unwrap();
-        let s = (kb.insert_assembly(&loaded.assembly, &loaded.analysis, false)).unwrap();
-        let g = kb.resolve_assembly(&s.graph).unwrap();
-        crate::plan::plan_assembly(&kb, &g).unwrap();
-        let cell = crate::interpret::Cell::with_arms(2);
-        let seq = crate::interpret::interpret(&kb, &g, &cell).unwrap();
-        let options = RapierOptions::default();
-        let b = RapierBackend::for_sequence(&loaded.assembly, &loaded.analysis, &seq, options);
-        let asm: &Assembly = &loaded.assembly;
-        let part = |n: &str| (asm.parts.iter().position(|p| p.name == n)).unwrap();
-        then(&b, &part)
     }
 }
