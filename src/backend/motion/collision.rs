@@ -294,10 +294,6 @@ impl CollisionWorld {
         if !a.aabb.loosened(margin).intersects(&b.aabb) {
             return false;
         }
-        // Two primitives: measured in millimetres, where parry is exact ([`super::exact`]).
-        if let Some(close) = super::exact::close(&a.pose, &*a.shape, &b.pose, &*b.shape, margin) {
-            return close;
-        }
         if margin > 0.0 {
             // `contact` with the margin as its prediction, not `distance`: parry 0.31's
             // distance between a cuboid and a cylinder is 0 where they are a millimetre apart.

@@ -27,7 +27,6 @@
 #![deny(missing_docs)]
 
 mod collision;
-mod exact;
 mod rrt;
 mod trajectory;
 

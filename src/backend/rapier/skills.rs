@@ -55,11 +55,8 @@ pub(super) fn planner_shape(part: &crate::model::Part) -> Option<(Isometry3<f64>
 }
 
 /// How far the planner keeps the arms and what they carry from everything else, metres (the
-/// pads, which touch what they take, only [`crate::backend::motion`]'s pad margin). It was 5 mm
-/// while parry measured in metres, where it read a capsule's or cylinder's gap to a box some
-/// 1–1.5 mm wider than it is; measured exactly, 3.5 mm keep about the clearance there was (with
-/// 5 mm every posture of the BDU's motor had link 3 within the margin of the tool).
-pub(super) const PLANNER_MARGIN: f64 = 0.0035;
+/// pads, which touch what they take, only [`crate::backend::motion`]'s pad margin).
+pub(super) const PLANNER_MARGIN: f64 = 0.005;
 
 impl RapierBackend<'_> {
     /// Every arm's kinematic model with its gripper as it is now: the palm and the two pads at
