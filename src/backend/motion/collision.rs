@@ -144,15 +144,12 @@ impl ArmModel {
     /// The arm's collision shapes at `q`, each as (link, world pose, shape): link 0 is the base
     /// column, 1…6 the links moved by joints 1…6 (a link may have several shapes), [`TOOL`] the
     /// tool's shapes. See [`ArmModel`] for the approximation.
-    pub fn shapes(&self, q: &Joints) -> Vec<(usize, Isometry3<f64>, SharedShape)> {
+    pub fn shapes(&self, q: &Joints) -> Vec<LinkShape> {
         self.shapes_and_flange(q).0
     }
 
     /// [`Self::shapes`] and the flange's world pose, from one forward kinematics pass.
-    fn shapes_and_flange(
-        &self,
-        q: &Joints,
-    ) -> (Vec<(usize, Isometry3<f64>, SharedShape)>, Isometry3<f64>) {
+    fn shapes_and_flange(&self, q: &Joints) -> (Vec<LinkShape>, Isometry3<f64>) {
         let ur = &self.ur;
         let f = ur.frames(q);
         let w = |k: usize| self.base * f[k];
@@ -181,6 +178,9 @@ impl ArmModel {
         (out, flange)
     }
 }
+
+/// One collision shape of an arm: (link, world pose, shape), as [`ArmModel::shapes`] gives them.
+pub type LinkShape = (usize, Isometry3<f64>, SharedShape);
 
 /// What a body in a check belongs to.
 #[derive(Debug, Clone, Copy, PartialEq)]
