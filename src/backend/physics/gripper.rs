@@ -262,11 +262,10 @@ impl CellWorld {
     }
 
     /// Attaches `part` to arm `arm`'s flange where it is now (a grasp). A hand holds one part:
-    /// whatever it held before is let go of first, so no joint is left behind to carry it
-    /// along unseen (holding the same part again re-attaches it where it is now).
+    /// whatever it held before is let go of, so no joint is left behind to carry it along
+    /// unseen (holding the same part again re-attaches it where it is now).
     pub fn hold(&mut self, arm: usize, part: usize) -> bool {
         let flange = self.arms[arm].links[5];
-        self.let_go(arm);
         let Some(part_body) = self.bodies.get(part).copied().flatten() else {
             return false;
         };
@@ -279,6 +278,8 @@ impl CellWorld {
         let joint = FixedJointBuilder::new()
             .local_frame1(a.position().inv_mul(b.position()))
             .local_frame2(Pose::IDENTITY);
+        // Only once the new grasp can be made: a refused one leaves the hand as it was.
+        self.let_go(arm);
         let handle = self
             .world
             .impulse_joints

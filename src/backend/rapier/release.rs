@@ -144,21 +144,28 @@ impl RapierBackend<'_> {
     /// Ranks `k` as loose ([`CellWorld::loosen`](crate::backend::physics::CellWorld::loosen)), taken in hand or off the assembly, and what
     /// rests on it with it: ranked above it, that would no longer be held up by it.
     pub(super) fn loosen(&mut self, k: usize) -> Result<(), Failure> {
-        let mut loose = vec![k];
-        let mut i = 0;
-        while let Some(&j) = loose.get(i) {
-            for &(c, p) in &self.inserted {
-                if p == j && !loose.contains(&c) {
-                    loose.push(c);
-                }
-            }
-            i += 1;
-        }
+        let loose = self.stacked_on(k, |_| true);
         let world = self.world()?;
         for j in loose {
             world.loosen(j);
         }
         Ok(())
+    }
+
+    /// `k` and what is inserted on it, on that, and so on, parents before children, following
+    /// only the children `follow` accepts.
+    fn stacked_on(&self, k: usize, follow: impl Fn(usize) -> bool) -> Vec<usize> {
+        let mut order = vec![k];
+        let mut i = 0;
+        while let Some(&j) = order.get(i) {
+            for &(c, p) in &self.inserted {
+                if p == j && !order.contains(&c) && follow(c) {
+                    order.push(c);
+                }
+            }
+            i += 1;
+        }
+        order
     }
 
     /// Ranks part `k`, if it is in place, under its parent again, and what was put on it and
@@ -169,17 +176,7 @@ impl RapierBackend<'_> {
         let held: Vec<usize> = (0..self.arms.len())
             .filter_map(|a| self.world.as_ref()?.held(a))
             .collect();
-        let mut order = vec![k];
-        let mut i = 0;
-        while let Some(&j) = order.get(i) {
-            for &(c, p) in &self.inserted {
-                if p == j && !order.contains(&c) && !held.contains(&c) && !self.strayed.contains(&c)
-                {
-                    order.push(c);
-                }
-            }
-            i += 1;
-        }
+        let order = self.stacked_on(k, |c| !held.contains(&c) && !self.strayed.contains(&c));
         let ranked: Vec<(usize, usize)> = (order.into_iter())
             .filter_map(|j| self.inserted.iter().find(|(c, _)| *c == j).copied())
             .collect();
