@@ -10,7 +10,7 @@ use super::drive::{joint_step, FLIP};
 use super::skills::SLOW;
 use super::RapierBackend;
 use crate::backend::Failure;
-use crate::kinematics::{Joints, Ur};
+use crate::kinematics::{wrap_angle, Joints, Ur};
 
 /// Screw turns are cut into this many steps per turn.
 const TURN_STEPS: usize = 24;
@@ -124,17 +124,20 @@ impl RapierBackend<'_> {
             let need = match coaxial(flange, point, axis, tcp) {
                 Some(sign) => Some(sign * TAU),
                 None => {
+                    // Unwrapped: near its limit the tracked joint comes back a turn round.
                     let a_little = Self::screwed(flange, point, axis, 0.1, 0.0);
                     let t = b.ik_tracking(arm, &a_little, &q).ok();
-                    t.map(|t| (t[5] - q[5]) * TAU / 0.1)
+                    t.map(|t| wrap_angle(t[5] - q[5]) * TAU / 0.1)
                 }
             };
             if let Some(need) = need {
-                let limits = Ur::UR5.limits;
-                let inside = |v: f64| v >= limits.lower[5] && v <= limits.upper[5];
-                let fits = |v: &f64| inside(*v) && inside(v + need);
-                if let Some(v) = [q[5], q[5] - TAU, q[5] + TAU].into_iter().find(fits) {
-                    q[5] = v;
+                let from = q[5];
+                q[5] = turn_start(from, need);
+                if super::tracing() {
+                    eprintln!(
+                        "move_to_turn: the last joint turns {need:.2} rad, from {:.3} rad (its IK angle {from:.3})",
+                        q[5]
+                    );
                 }
             }
             q
@@ -158,9 +161,47 @@ impl RapierBackend<'_> {
     }
 }
 
+/// How much more than estimated the last joint is taken to turn when its start is chosen.
+const TURN_SLACK: f64 = 1.05;
+
+/// Of the last joint's representatives of `q5` (±2π), the one from which a turn of `need`
+/// radians (taken [`TURN_SLACK`] times over) keeps farthest inside the joint's limits at both
+/// ends: a turn of about 2π fits a 4π range only from one side, so the first that fits by an
+/// estimated `need` could leave the exact turn a hair past the limit (the BDU's motor screws,
+/// begun at 0.001 and 0.002 rad, ended 0.001 rad past +2π).
+fn turn_start(q5: f64, need: f64) -> f64 {
+    let limits = Ur::UR5.limits;
+    // An estimate from a tenth of a radian falls short by a few milliradians over a turn.
+    let need = need * TURN_SLACK;
+    let room = |v: f64| {
+        let (lo, hi) = (v.min(v + need), v.max(v + need));
+        (lo - limits.lower[5]).min(limits.upper[5] - hi)
+    };
+    [q5, q5 - TAU, q5 + TAU]
+        .into_iter()
+        .filter(|&v| v >= limits.lower[5] && v <= limits.upper[5])
+        .max_by(|a, b| room(*a).total_cmp(&room(*b)))
+        .unwrap_or(q5)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_whole_turn_starts_where_it_ends_inside_the_limits() {
+        // Begun at 0.002 rad, a turn of +2π would end 0.002 rad past the +2π limit: begun a
+        // turn lower, it ends at 0.002 rad.
+        let v = turn_start(0.002, TAU);
+        assert!((v - (0.002 - TAU)).abs() < 1e-12, "{v}");
+        // Estimated a little short of a turn, from 0.001 rad: still begun a turn lower.
+        let v = turn_start(0.001, 6.28);
+        assert!((v - (0.001 - TAU)).abs() < 1e-12, "{v}");
+        // Turning back from 6.2 rad: from there (it ends at −0.08 rad).
+        assert!((turn_start(6.2, -TAU) - 6.2).abs() < 1e-12);
+        // A quarter turn from the middle stays where it is.
+        assert_eq!(turn_start(0.5, 1.5), 0.5);
+    }
 
     #[test]
     fn a_flange_along_the_axis_turns_its_last_joint_alone() {
