@@ -11,9 +11,9 @@
 
 use std::f64::consts::PI;
 
-use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
-use super::synth::waits_in_tray;
+use super::synth::{rolled_down, waits_in_tray};
 use super::RapierBackend;
 use crate::backend::Failure;
 use crate::kinematics::poses::{self, PartFrames};
@@ -347,7 +347,7 @@ impl RapierBackend<'_> {
         let frames = PartFrames::new(p, &self.analysis.parts[k]);
         let tcp = self.options.gripper.tcp;
         let final_pose = self.insertion_goal(k);
-        let all = self.grasp_candidates(k);
+        let mut all = self.grasp_candidates(k);
         let tried = all.len();
         if all.is_empty() {
             return Err(Failure::Unreachable(self.no_grasp_why(k)));
@@ -355,6 +355,14 @@ impl RapierBackend<'_> {
         // A part in place (held for a screw, taken over from the arm that put it there) is
         // taken from wherever the hand fits: no table under it, and it goes nowhere.
         let in_place = self.in_place(k);
+        if !in_place {
+            // A round part that rolled where it lies: its grasps turned to come straight down
+            // first ([`rolled_down`]).
+            let com = Translation3::from(p.center_of_mass.coords);
+            let rolled =
+                (all.iter()).filter_map(|g| rolled_down(p.shape.as_ref(), &pose.rotation, &com, g));
+            all = rolled.collect::<Vec<_>>().into_iter().chain(all).collect();
+        }
         let from_above = |g: &Isometry3<f64>| in_place || from_above(pose, g);
         let now = |f: &PartFrames| self.reaches_at(arm, k, pose, f);
         // How naturally the arm holds the part at its final pose: the gripper pointing away

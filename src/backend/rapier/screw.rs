@@ -195,7 +195,7 @@ mod tests {
         let v = turn_start(0.002, TAU);
         assert!((v - (0.002 - TAU)).abs() < 1e-12, "{v}");
         // Estimated a little short of a turn, from 0.001 rad: still begun a turn lower.
-        let v = turn_start(0.001, 6.28);
+        let v = turn_start(0.001, TAU - 0.003);
         assert!((v - (0.001 - TAU)).abs() < 1e-12, "{v}");
         // Turning back from 6.2 rad: from there (it ends at −0.08 rad).
         assert!((turn_start(6.2, -TAU) - 6.2).abs() < 1e-12);

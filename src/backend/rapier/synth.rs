@@ -34,6 +34,44 @@ pub(super) fn symmetries(shape: Option<&Shape>) -> Vec<Isometry3<f64>> {
         .collect()
 }
 
+/// Grasp `g` (about the centre of mass at `com`, part frame) of a cylinder lying with its
+/// part frame turned by `rotation` (world), turned about the cylinder's axis so that it
+/// approaches straight down: a round part rolls where it lies (a 2 mm pin settled a few
+/// degrees round in its tray, leaving its side grasps, 15° apart, tilted into the table).
+/// The part ends where it should all the same: the hand holds it turned by as much. `None`
+/// for other shapes, a cylinder standing up, or a grasp that approaches down already or is
+/// more than [`ROLL_MOST`] round from it.
+pub(super) fn rolled_down(
+    shape: Option<&Shape>,
+    rotation: &UnitQuaternion<f64>,
+    com: &Translation3<f64>,
+    g: &Isometry3<f64>,
+) -> Option<Isometry3<f64>> {
+    let Some(Shape::Cylinder { pose: c, .. }) = shape else {
+        return None;
+    };
+    let axis = c.rotation * Vector3::z();
+    let u = rotation * axis;
+    let down = -Vector3::z();
+    let a = rotation * g.rotation * -Vector3::z();
+    let (a_flat, d_flat) = (a - u * a.dot(&u), down - u * down.dot(&u));
+    if d_flat.norm() < 0.5 || a_flat.norm() < 1e-6 {
+        return None; // standing, or approaching along the axis: no roll helps
+    }
+    let roll = u.dot(&a_flat.cross(&d_flat)).atan2(a_flat.dot(&d_flat));
+    if roll.abs() < 1e-3 || roll.abs() > ROLL_MOST {
+        return None;
+    }
+    let about = nalgebra::Unit::new_normalize(axis);
+    let centre = Translation3::from(c.translation.vector);
+    let turn = centre * UnitQuaternion::from_axis_angle(&about, roll) * centre.inverse();
+    Some(com.inverse() * turn * com * g)
+}
+
+/// The largest roll about its axis [`rolled_down`] turns a grasp by (between two side grasps
+/// and their images 15° apart, with room to spare).
+pub(super) const ROLL_MOST: f64 = 0.5;
+
 /// How much of a shaft's end the pads hold when they reach past it, metres.
 pub(super) const END_HOLD: f64 = 0.003;
 
@@ -451,5 +489,39 @@ mod tests {
             let depths = [0.011, 0.003, 0.002];
             assert!(depths.iter().any(|x| (d - x).abs() < 1e-12), "{d}");
         }
+    }
+
+    #[test]
+    fn a_grasp_of_a_rolled_cylinder_is_turned_to_approach_straight_down() {
+        // A pin lying along X (its cylinder's axis, Z of its centre frame, turned onto X), the
+        // part rolled 10° about X where it lies; a grasp from the part's +Z side.
+        let shape = Shape::Cylinder {
+            radius: 0.001,
+            height: 0.02,
+            pose: Isometry3::from_parts(
+                Translation3::new(0.0, 0.0, 0.0),
+                UnitQuaternion::from_axis_angle(&Vector3::y_axis(), FRAC_PI_2),
+            ),
+        };
+        let lying = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 10f64.to_radians());
+        let com = Translation3::new(0.0, 0.0, 0.0);
+        let g = Isometry3::translation(0.0, 0.0, 0.001);
+        let down = |g: &Isometry3<f64>| (lying * g.rotation * -Vector3::z()).dot(&-Vector3::z());
+        assert!(down(&g) < 0.99);
+        let r = rolled_down(Some(&shape), &lying, &com, &g).expect("rolled");
+        assert!((down(&r) - 1.0).abs() < 1e-9, "{}", down(&r));
+        // Turned about the axis: the grasp point keeps its distance from it and its place along it.
+        let p = r.translation.vector;
+        assert!(p.x.abs() < 1e-12 && ((p.y * p.y + p.z * p.z).sqrt() - 0.001).abs() < 1e-12);
+        // Standing on end, or already straight down: nothing to turn.
+        let standing = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), FRAC_PI_2);
+        assert!(rolled_down(Some(&shape), &standing, &com, &g).is_none());
+        assert!(rolled_down(Some(&shape), &UnitQuaternion::identity(), &com, &g).is_none());
+        // A box does not roll.
+        let block = Shape::Box {
+            size: Vector3::new(0.01, 0.01, 0.01),
+            pose: Isometry3::identity(),
+        };
+        assert!(rolled_down(Some(&block), &lying, &com, &g).is_none());
     }
 }
