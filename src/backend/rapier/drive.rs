@@ -25,6 +25,9 @@ const STRAIGHT_STEP: (f64, f64) = (0.005, 0.05);
 const BEND: f64 = 0.35;
 /// A part this far (m, rad) from where it was brought is stuck, not to be corrected.
 const JAMMED: (f64, f64) = (5e-3, 5f64.to_radians());
+/// A part touching nothing but the hand holding it is straightened by fine placement up to
+/// this far (m, rad) off.
+const IN_HAND: (f64, f64) = (5e-3, 15f64.to_radians());
 /// Fine placement stops within this position (m) and angle (rad) error.
 const FINE: (f64, f64) = (1.5e-4, 0.1f64.to_radians());
 
@@ -426,6 +429,23 @@ impl RapierBackend<'_> {
         self.follow_smooth(arm, &path, scale)
     }
 
+    /// Moves arm `arm`'s hand so that the part it holds, seen at `seen`, comes to `target`
+    /// (as it sits in the hand now), and lets it settle.
+    fn correct_in_hand(
+        &mut self,
+        arm: usize,
+        seen: &Isometry3<f64>,
+        target: &Isometry3<f64>,
+    ) -> Result<(), Failure> {
+        let measured = self.flange_measured(arm);
+        let in_hand = measured.inverse() * seen;
+        let needed = target * in_hand.inverse();
+        let correction = needed * measured.inverse();
+        let command = correction * self.flange_commanded(arm);
+        self.move_straight(arm, &command, 0.2)?;
+        self.settle(0.2)
+    }
+
     /// Moves held `part` to `target` (world) within the fine tolerance by measuring and
     /// correcting, at most a few times; returns the remaining (position, angle) error.
     pub(super) fn place_precisely(
@@ -459,12 +479,26 @@ impl RapierBackend<'_> {
             if round == 5 || (error.0 <= FINE.0 && error.1 <= FINE.1) {
                 break;
             }
-            if error.0 > JAMMED.0 || error.1 > JAMMED.1 {
-                // Corrections that large would drive the hand into whatever holds the part.
+            let within = |e: (f64, f64)| e.0 <= JAMMED.0 && e.1 <= JAMMED.1;
+            if round > 0 && !within(error) && best.is_some_and(|(b, _)| within(b)) {
+                // A correction turned the part off (a thin pin pivoting between the pads): back
+                // to the best pose measured, below.
+                break;
+            }
+            if !within(error) {
+                // Corrections that large would drive the hand into whatever holds the part;
+                // where nothing does (the part touches only this hand, the hand nothing else),
+                // it sits askew in the hand, and a correction up to IN_HAND straightens it.
                 let name = &self.asm.parts[part].name;
                 let (touching, hand) = self.world.as_ref().map_or_else(Default::default, |w| {
                     (w.touching(self.asm, part), w.hand_touching(self.asm, arm))
                 });
+                let own = [" pad", " palm"].map(|s| format!("{}{s}", self.arms[arm].name));
+                let askew = touching.iter().all(|t| own.contains(t)) && hand.is_empty();
+                if askew && error.0 <= IN_HAND.0 && error.1 <= IN_HAND.1 {
+                    self.correct_in_hand(arm, &seen, target)?;
+                    continue;
+                }
                 let what = match (touching.is_empty(), hand.is_empty()) {
                     (true, true) => "something is in the way".to_string(),
                     (false, true) => format!("it touches {}", touching.join(", ")),
@@ -481,13 +515,7 @@ impl RapierBackend<'_> {
                     error.1.to_degrees()
                 )));
             }
-            let measured = self.flange_measured(arm);
-            let in_hand = measured.inverse() * seen;
-            let needed = target * in_hand.inverse();
-            let correction = needed * measured.inverse();
-            let command = correction * self.flange_commanded(arm);
-            self.move_straight(arm, &command, 0.2)?;
-            self.settle(0.2)?;
+            self.correct_in_hand(arm, &seen, target)?;
         }
         let Some((error, at)) = best else {
             return Ok((f64::INFINITY, f64::INFINITY));
