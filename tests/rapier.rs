@@ -133,6 +133,37 @@ fn the_switch_pin_is_let_go_short_of_its_place_and_pushed_home() {
     }
 }
 
+/// The switch under ±2 mm kitting noise. At seed 2 its 2 mm pin settles a few degrees round in
+/// its tray, and its side grasps, 15° apart, all came at it tilted, the pads in the table: it
+/// was left out until a rolled part's grasps were turned to come straight down. At seed 11 it
+/// sits 5.6° askew in the pads at its first fine placement: called stuck, put back and left out
+/// until fine placement straightened a part that touches nothing but the hand.
+#[test]
+fn the_switch_under_kitting_noise_takes_its_rolled_pin_and_straightens_it_in_the_hand() {
+    for seed in [2, 11] {
+        let options = RapierOptions {
+            part_noise: 2e-3,
+            seed,
+            ..RapierOptions::default()
+        };
+        let (report, outcomes, _) = run("thesis/switch.json", 6, options);
+        assert!(report.stop.is_none(), "seed {seed}: {:?}", report.stop);
+        assert!(
+            report.left_out.is_empty(),
+            "seed {seed}: {:?} {outcomes:?}",
+            report.left_out
+        );
+        let insert = (report.records.iter())
+            .rfind(|r| r.kind.name() == "Insert" && r.outcome == "ok")
+            .unwrap();
+        let (m, rad) = insert.pose_error.unwrap();
+        assert!(
+            m < 1e-3 && rad.to_degrees() < 1.0,
+            "seed {seed}: {m} m, {rad} rad"
+        );
+    }
+}
+
 #[test]
 fn a_washer_too_thin_for_the_pads_is_left_out_with_the_reason() {
     // The inner clutch's 1 mm plate washer gives the pads too little to hold.
