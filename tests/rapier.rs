@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command as Process;
 
 use flexasm::backend::rapier::{RapierBackend, RapierOptions, SkillOutcome};
-use flexasm::dispatch::{dispatch, Report};
+use flexasm::dispatch::{dispatch, Record, Report};
 use flexasm::import::{self, LoadedDocument};
 use flexasm::interpret::{Cell, SkillSequence};
 use flexasm::KnowledgeBase;
@@ -99,6 +99,19 @@ fn each_fixture_s_first_grasp_holds_its_part_in_physics() {
     }
 }
 
+/// The last Insert of `report` that succeeded, asserted within 1 mm and 1° of its place.
+fn last_insert_within_tolerance<'r>(report: &'r Report, what: &str) -> &'r Record {
+    let insert = (report.records.iter())
+        .rfind(|r| r.kind.name() == "Insert" && r.outcome == "ok")
+        .unwrap_or_else(|| panic!("{what}: no insertion succeeded"));
+    let (m, rad) = insert.pose_error.unwrap();
+    assert!(
+        m < 1e-3 && rad.to_degrees() < 1.0,
+        "{what}: {m} m, {rad} rad"
+    );
+    insert
+}
+
 /// The switch (6 skills, ≈ 52 simulated seconds): its pin ends flush inside the case, so no
 /// grasp can hold it there (the pads around it would be in the case). It is inserted 15 mm
 /// short, let go in its hole and pushed home by the closed pads; the plan's Release of it is
@@ -116,11 +129,7 @@ fn the_switch_pin_is_let_go_short_of_its_place_and_pushed_home() {
         "{:?}",
         backend.findings
     );
-    let insert = (report.records.iter())
-        .rfind(|r| r.kind.name() == "Insert" && r.outcome == "ok")
-        .unwrap();
-    let (m, rad) = insert.pose_error.unwrap();
-    assert!(m < 1e-3 && rad.to_degrees() < 1.0, "{m} m, {rad} rad");
+    let insert = last_insert_within_tolerance(&report, "seed 1");
     // The pin's Release (skill 6) is done with its insertion (skill 4), which let go of it.
     let release = report.records.iter().find(|r| r.index == 6).unwrap();
     assert_eq!(
@@ -153,14 +162,7 @@ fn the_switch_under_kitting_noise_takes_its_rolled_pin_and_straightens_it_in_the
             "seed {seed}: {:?} {outcomes:?}",
             report.left_out
         );
-        let insert = (report.records.iter())
-            .rfind(|r| r.kind.name() == "Insert" && r.outcome == "ok")
-            .unwrap();
-        let (m, rad) = insert.pose_error.unwrap();
-        assert!(
-            m < 1e-3 && rad.to_degrees() < 1.0,
-            "seed {seed}: {m} m, {rad} rad"
-        );
+        last_insert_within_tolerance(&report, &format!("seed {seed}"));
     }
 }
 
