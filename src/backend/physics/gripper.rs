@@ -221,6 +221,45 @@ impl CellWorld {
         out
     }
 
+    /// Whether `part` touches nothing but arm `arm`'s palm and pads (it sits askew in that
+    /// hand, nothing else holding it).
+    pub fn touches_only_hand(&self, part: usize, arm: usize) -> bool {
+        let body = self.bodies.get(part).copied().flatten();
+        let own = body
+            .and_then(|b| self.world.bodies.get(b))
+            .map(|b| b.colliders().to_vec());
+        let Some(g) = self.arms.get(arm).and_then(|a| a.gripper.as_ref()) else {
+            return false;
+        };
+        let own = own.unwrap_or_default();
+        let hand: Vec<ColliderHandle> = std::iter::once(g.palm)
+            .chain(g.pads.iter().map(|p| p.1))
+            .collect();
+        let only = self.partners(&own).all(|c| hand.contains(&c));
+        only
+    }
+
+    /// The colliders the colliders `own` touch now (active contacts), besides each other.
+    fn partners<'a>(
+        &'a self,
+        own: &'a [ColliderHandle],
+    ) -> impl Iterator<Item = ColliderHandle> + 'a {
+        own.iter()
+            .flat_map(|&c| {
+                self.world
+                    .contact_pairs_with(c)
+                    .filter(|pair| pair.has_any_active_contact())
+                    .map(move |pair| {
+                        if pair.collider1 == c {
+                            pair.collider2
+                        } else {
+                            pair.collider1
+                        }
+                    })
+            })
+            .filter(|other| !own.contains(other))
+    }
+
     /// What the colliders `own` touch, besides each other.
     fn touched_by(&self, asm: &Assembly, own: &[ColliderHandle]) -> Vec<String> {
         let name = |other: ColliderHandle| -> String {
@@ -239,23 +278,7 @@ impl CellWorld {
             k.and_then(|k| asm.parts.get(k))
                 .map_or_else(|| "the table or pedestal".into(), |p| p.name.clone())
         };
-        let mut out: Vec<String> = own
-            .iter()
-            .flat_map(|&c| {
-                self.world
-                    .contact_pairs_with(c)
-                    .filter(|pair| pair.has_any_active_contact())
-                    .map(move |pair| {
-                        if pair.collider1 == c {
-                            pair.collider2
-                        } else {
-                            pair.collider1
-                        }
-                    })
-            })
-            .filter(|other| !own.contains(other))
-            .map(name)
-            .collect();
+        let mut out: Vec<String> = self.partners(own).map(name).collect();
         out.sort();
         out.dedup();
         out

@@ -493,8 +493,8 @@ impl RapierBackend<'_> {
                 let (touching, hand) = self.world.as_ref().map_or_else(Default::default, |w| {
                     (w.touching(self.asm, part), w.hand_touching(self.asm, arm))
                 });
-                let own = [" pad", " palm"].map(|s| format!("{}{s}", self.arms[arm].name));
-                let askew = touching.iter().all(|t| own.contains(t)) && hand.is_empty();
+                let askew = hand.is_empty()
+                    && (self.world.as_ref()).is_some_and(|w| w.touches_only_hand(part, arm));
                 if askew && error.0 <= IN_HAND.0 && error.1 <= IN_HAND.1 {
                     self.correct_in_hand(arm, &seen, target)?;
                     continue;

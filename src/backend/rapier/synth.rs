@@ -70,7 +70,7 @@ pub(super) fn rolled_down(
 
 /// The largest roll about its axis [`rolled_down`] turns a grasp by (between two side grasps
 /// and their images 15° apart, with room to spare).
-pub(super) const ROLL_MOST: f64 = 0.5;
+const ROLL_MOST: f64 = 0.5;
 
 /// How much of a shaft's end the pads hold when they reach past it, metres.
 pub(super) const END_HOLD: f64 = 0.003;
