@@ -373,7 +373,12 @@ impl<'a> RapierBackend<'a> {
             skills: self.outcomes.clone(),
             parts_within_tolerance: parts.iter().filter(|p| p.within_tolerance).count(),
             parts,
-            findings: self.findings.clone(),
+            findings: (self.findings.iter().cloned())
+                .chain(
+                    (self.monitor.as_ref())
+                        .map_or_else(Vec::new, |m| m.limit_findings(crate::backend::physics::DT)),
+                )
+                .collect(),
             collisions,
         }
     }

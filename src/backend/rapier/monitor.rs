@@ -3,6 +3,10 @@
 //! the other arm or itself would go unseen; every few steps the arms' measured configurations
 //! are checked at zero margin against exactly those, with the kinematic shapes the planner
 //! uses. The pads are left out: they touch what they take, and the table under a thin part.
+//!
+//! A measured joint a little past its limit (the motors track their targets, they do not stop
+//! on them) is not a collision: the geometry is checked as measured and the overshoot reported
+//! apart, as a finding naming the joint and by how much.
 
 use std::collections::BTreeMap;
 
@@ -23,11 +27,26 @@ struct Contact {
     checks: usize,
 }
 
+/// One joint seen past its limit.
+#[derive(Debug, Clone)]
+struct Overshoot {
+    /// Simulated time of the first check that saw it, seconds.
+    first: f64,
+    /// The skill running then (1-based).
+    skill: usize,
+    /// Checks that saw it.
+    checks: usize,
+    /// The largest overshoot seen, radians.
+    most: f64,
+}
+
 /// Arms, table and pedestal at zero margin, and what they were seen doing.
 pub(super) struct Monitor {
     world: CollisionWorld,
     steps: usize,
     seen: BTreeMap<String, Contact>,
+    /// By arm and joint (0-based).
+    past_limits: BTreeMap<(usize, usize), Overshoot>,
 }
 
 impl Monitor {
@@ -41,7 +60,38 @@ impl Monitor {
             world,
             steps: 0,
             seen: BTreeMap::new(),
+            past_limits: BTreeMap::new(),
         }
+    }
+
+    /// `q` of arm `arm` as the collision check takes it: each joint past its limit replaced by
+    /// the same angle a turn back (the same geometry), or, where the range leaves no such angle,
+    /// by the limit; each overshoot recorded.
+    fn within_limits(&mut self, arm: usize, q: &Joints, t: f64, skill: usize) -> Joints {
+        let limits = self.world.arms[arm].ur.limits;
+        let mut out = *q;
+        for (j, x) in out.iter_mut().enumerate() {
+            let (lo, hi) = (limits.lower[j], limits.upper[j]);
+            if !x.is_finite() || (lo..=hi).contains(x) {
+                continue;
+            }
+            let past = if *x > hi { *x - hi } else { lo - *x };
+            *x = limits
+                .nearest_equivalent(j, *x, *x)
+                .unwrap_or_else(|| x.clamp(lo, hi));
+            (self.past_limits.entry((arm, j)))
+                .and_modify(|o| {
+                    o.checks += 1;
+                    o.most = o.most.max(past);
+                })
+                .or_insert(Overshoot {
+                    first: t,
+                    skill,
+                    checks: 1,
+                    most: past,
+                });
+        }
+        out
     }
 
     /// Called once per physics step with the simulated time, the skill running and how to read
@@ -53,10 +103,13 @@ impl Monitor {
             return;
         }
         let q = measured();
-        let q = q.as_slice();
         if q.len() != self.world.arms.len() {
             return;
         }
+        let q: Vec<Joints> = (q.iter().enumerate())
+            .map(|(arm, qa)| self.within_limits(arm, qa, t, skill))
+            .collect();
+        let q = q.as_slice();
         // One entry per pair, whichever arm's check saw it, counted once per check.
         let mut now = std::collections::BTreeSet::new();
         for (arm, qa) in q.iter().enumerate() {
@@ -95,6 +148,25 @@ impl Monitor {
             .collect();
         out.sort_by(|a, b| a.0.total_cmp(&b.0));
         out.into_iter().map(|(_, s)| s).collect()
+    }
+
+    /// Each joint seen past its limit, in words: which, by how much at most, when first and
+    /// during which skill, for how long in all. Findings, not collisions.
+    pub(super) fn limit_findings(&self, dt: f64) -> Vec<String> {
+        (self.past_limits.iter())
+            .map(|(&(arm, j), o)| {
+                format!(
+                    "{} joint {} measured past its limit by up to {:.4} rad: first at {:.2} s \
+                     (skill {}), seen for {:.2} s",
+                    self.world.arms[arm].name,
+                    j + 1,
+                    o.most,
+                    o.first,
+                    o.skill,
+                    o.checks as f64 * EVERY as f64 * dt
+                )
+            })
+            .collect()
     }
 }
 
@@ -167,6 +239,32 @@ mod tests {
             assert!(s.starts_with("left ") && s.contains(" and right "), "{s}");
             assert!(s.ends_with("(skill 5), seen for 0.13 s"), "{s}");
         }
+    }
+
+    #[test]
+    fn a_joint_measured_past_its_limit_is_a_finding_not_a_collision() {
+        let mut m = monitor();
+        // Upright, the last joint a little past +2π: the same geometry as at 0.003 rad.
+        let past = [0.0, -1.57, 0.0, -1.57, 0.0, std::f64::consts::TAU + 0.003];
+        for i in 0..2 * EVERY {
+            m.step(i as f64 / 240.0, 4, || vec![past]);
+        }
+        assert!(m.report(1.0 / 240.0).is_empty());
+        let found = m.limit_findings(1.0 / 240.0);
+        assert_eq!(found.len(), 1, "{found:?}");
+        assert!(
+            found[0].starts_with("left joint 6 measured past its limit by up to 0.0030 rad")
+                && found[0].contains("(skill 4)"),
+            "{found:?}"
+        );
+        // Past the limit and into the table: the collision is still seen.
+        let into = [0.0, 0.5, 0.0, -1.57, 0.0, -std::f64::consts::TAU - 0.01];
+        for i in 0..EVERY {
+            m.step(1.0 + i as f64 / 240.0, 5, || vec![into]);
+        }
+        let seen = m.report(1.0 / 240.0);
+        assert!(seen.len() == 1 && seen[0].contains("table"), "{seen:?}");
+        assert_eq!(m.limit_findings(1.0 / 240.0).len(), 1);
     }
 
     #[test]

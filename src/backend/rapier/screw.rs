@@ -15,6 +15,13 @@ use crate::kinematics::{wrap_angle, Joints, Ur};
 /// Screw turns are cut into this many steps per turn.
 const TURN_STEPS: usize = 24;
 
+/// How far a screw's turn keeps the arm off the table, the pedestal and the other arm, metres
+/// (less than the planner's margin: the hand is already down at the part).
+const TURN_MARGIN: f64 = 0.002;
+
+/// Joint-space step at which a turn's path is checked, radians.
+const TURN_CHECK_STEP: f64 = 0.02;
+
 /// Whether `flange` holds its part along the world axis through `point` along `axis`: its Z
 /// axis within 5° of it and the tool centre point `tcp` ahead of the flange within 2 mm of
 /// the line (a screw held by its head's last millimetres tilts a little in the hand; fine
@@ -95,7 +102,36 @@ impl RapierBackend<'_> {
             }
             path.push(q);
         }
+        self.turn_clear_of_cell(arm, &path)?;
         self.follow_smooth(arm, &path, SLOW)
+    }
+
+    /// Whether arm `arm` along the turn's joint `path` keeps its links and palm clear of the
+    /// table, the pedestal and the other arms: a turn not about the flange's own axis swings
+    /// the whole wrist round (the BDU's gear-motor screws once took the wrist into the table).
+    /// The parts are left out: the hand and its screw are in the assembly by design.
+    fn turn_clear_of_cell(&self, arm: usize, path: &[Joints]) -> Result<(), Failure> {
+        let mut arms = self.arm_models(arm, None);
+        for a in &mut arms {
+            a.pads.clear();
+        }
+        let world = crate::backend::motion::CollisionWorld {
+            arms,
+            obstacles: self.cell_obstacles(),
+            margin: TURN_MARGIN,
+        };
+        let others: Vec<Joints> = self.arms.iter().map(|a| a.q).collect();
+        for pair in path.windows(2) {
+            (world.segment(arm, &pair[0], &pair[1], &others, &[], &[], TURN_CHECK_STEP)).map_err(
+                |hit| {
+                    Failure::Collision(format!(
+                        "{} arm: the screw's turn swings it into the cell ({})",
+                        self.arms[arm].name, hit.what
+                    ))
+                },
+            )?;
+        }
+        Ok(())
     }
 
     /// [`Self::move_to`] before a screw's turn about the world axis through `point` along
@@ -187,6 +223,22 @@ fn turn_start(q5: f64, need: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_turn_that_swings_the_arm_into_the_table_is_refused() {
+        super::super::test_support::with_backend("fixtures/thesis/bdu.json", |b, _| {
+            let home = b.arms[0].q;
+            assert!(b.turn_clear_of_cell(0, &[home, home]).is_ok());
+            // The shoulder half a radian below the horizontal: the upper arm in the table.
+            let down = [0.0, 0.5, 0.0, -1.57, 0.0, 0.0];
+            let err = b.turn_clear_of_cell(0, &[home, down]).unwrap_err();
+            let err = err.to_string();
+            assert!(
+                err.contains("swings it into the cell") && err.contains("table"),
+                "{err}"
+            );
+        });
+    }
 
     #[test]
     fn a_whole_turn_starts_where_it_ends_inside_the_limits() {
