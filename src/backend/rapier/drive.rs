@@ -327,10 +327,21 @@ impl RapierBackend<'_> {
         fit: impl Fn(&Self, Joints) -> Joints,
     ) -> Result<Vec<Joints>, Failure> {
         let goals = self.free_postures(arm, flange, &[], opening, GOAL_BRANCHES)?;
+        let goals = goals.into_iter().map(|q| fit(self, q)).collect();
+        self.plan_to_any(arm, goals, opening)
+    }
+
+    /// A path for `arm` from where it is to the first of `goals` the sampling planner finds
+    /// a way to, `arm`'s gripper at `opening`.
+    pub(super) fn plan_to_any(
+        &mut self,
+        arm: usize,
+        goals: Vec<Joints>,
+        opening: Option<f64>,
+    ) -> Result<Vec<Joints>, Failure> {
         let start = self.arms[arm].q;
         let mut first = None;
         for q in goals {
-            let q = fit(self, q);
             match self.plan_path(arm, &start, &q, opening) {
                 Err(f @ Failure::PathNotFound(_)) => {
                     first.get_or_insert(f);

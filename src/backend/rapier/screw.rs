@@ -6,7 +6,7 @@ use std::f64::consts::TAU;
 
 use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 
-use super::drive::{joint_step, FLIP};
+use super::drive::{joint_step, FLIP, GOAL_BRANCHES};
 use super::skills::SLOW;
 use super::RapierBackend;
 use crate::backend::Failure;
@@ -18,6 +18,13 @@ const TURN_STEPS: usize = 24;
 /// How far a screw's turn keeps the arm off the table, the pedestal and the other arm, metres
 /// (less than the planner's margin: the hand is already down at the part).
 const TURN_MARGIN: f64 = 0.002;
+
+/// Room a screw's whole turn should leave the wrist's last joint at its nearer end, radians:
+/// more than fine placement turns the wrist before the turn (a few hundredths).
+const TURN_ROOM: f64 = 0.15;
+
+/// Free postures looked at for a screw's turn: enough to include the wrist flipped.
+const TURN_BRANCHES: usize = 8;
 
 /// Joint-space step at which a turn's path is checked, radians.
 const TURN_CHECK_STEP: f64 = 0.02;
@@ -136,7 +143,8 @@ impl RapierBackend<'_> {
 
     /// [`Self::move_to`] before a screw's turn about the world axis through `point` along
     /// `axis`: with the wrist's last joint where the whole turn fits in its ±2π range (the
-    /// same flange pose, one of the joint's two representatives).
+    /// same flange pose, one of the joint's two representatives), in a posture whose turn
+    /// leaves the joint [`TURN_ROOM`] at both ends where one is free.
     pub(super) fn move_to_turn(
         &mut self,
         arm: usize,
@@ -153,8 +161,9 @@ impl RapierBackend<'_> {
             );
         }
         let tcp = self.options.gripper.tcp;
-        // The wrist turned so that the whole turn stays within the last joint's limits.
-        let fit = |b: &Self, mut q: Joints| {
+        // The wrist turned so that the whole turn stays within the last joint's limits, and
+        // how much room that leaves it (`None`: the turn not estimated).
+        let fit = |b: &Self, mut q: Joints| -> (Joints, Option<f64>) {
             // How far the last joint turns over the whole turn: exactly one turn where the part
             // is held along the axis, else roughly, from a tenth of a radian.
             let need = match coaxial(flange, point, axis, tcp) {
@@ -166,19 +175,35 @@ impl RapierBackend<'_> {
                     t.map(|t| wrap_angle(t[5] - q[5]) * TAU / 0.1)
                 }
             };
-            if let Some(need) = need {
-                let from = q[5];
-                q[5] = turn_start(from, need);
-                if super::tracing() {
-                    eprintln!(
-                        "move_to_turn: the last joint turns {need:.2} rad, from {:.3} rad (its IK angle {from:.3})",
-                        q[5]
-                    );
-                }
+            let Some(need) = need else {
+                return (q, None);
+            };
+            let from = q[5];
+            let (start, room) = turn_fit(from, need);
+            q[5] = start;
+            if super::tracing() {
+                eprintln!(
+                    "move_to_turn posture: the last joint turns {need:.2} rad, from {start:.3} rad (its IK angle {from:.3}; {room:.3} rad to spare)"
+                );
             }
-            q
+            (q, Some(room))
         };
-        let path = self.plan_to(arm, flange, None, fit)?;
+        // Postures whose turn leaves the joint room first (else the best first, as always): a
+        // turn begun a few hundredths of a radian inside the limit fails as soon as fine
+        // placement turns the wrist that much the wrong way (the BDU's base screws under
+        // kitting noise); the wrist flipped, the same flange pose has the last joint half a
+        // turn round.
+        let postures = self.free_postures(arm, flange, &[], None, TURN_BRANCHES)?;
+        let mut goals: Vec<(bool, Joints)> = (postures.into_iter())
+            .map(|q| {
+                let (q, room) = fit(self, q);
+                (room.is_some_and(|r| r >= TURN_ROOM), q)
+            })
+            .collect();
+        goals.sort_by_key(|(roomy, _)| !roomy);
+        goals.truncate(GOAL_BRANCHES);
+        let goals = goals.into_iter().map(|(_, q)| q).collect();
+        let path = self.plan_to_any(arm, goals, None)?;
         self.follow(arm, &path, 1.0)
     }
 
@@ -204,8 +229,9 @@ const TURN_SLACK: f64 = 1.05;
 /// radians (taken [`TURN_SLACK`] times over) keeps farthest inside the joint's limits at both
 /// ends: a turn of about 2π fits a 4π range only from one side, so the first that fits by an
 /// estimated `need` could leave the exact turn a hair past the limit (the BDU's motor screws,
-/// begun at 0.001 and 0.002 rad, ended 0.001 rad past +2π).
-fn turn_start(q5: f64, need: f64) -> f64 {
+/// begun at 0.001 and 0.002 rad, ended 0.001 rad past +2π); with the room the turn leaves the joint there at its nearer end (radians; negative: it
+/// does not fit, by that much).
+fn turn_fit(q5: f64, need: f64) -> (f64, f64) {
     let limits = Ur::UR5.limits;
     // An estimate from a tenth of a radian falls short by a few milliradians over a turn.
     let need = need * TURN_SLACK;
@@ -216,8 +242,9 @@ fn turn_start(q5: f64, need: f64) -> f64 {
     [q5, q5 - TAU, q5 + TAU]
         .into_iter()
         .filter(|&v| v >= limits.lower[5] && v <= limits.upper[5])
-        .max_by(|a, b| room(*a).total_cmp(&room(*b)))
-        .unwrap_or(q5)
+        .map(|v| (v, room(v)))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap_or((q5, f64::NEG_INFINITY))
 }
 
 #[cfg(test)]
@@ -244,15 +271,25 @@ mod tests {
     fn a_whole_turn_starts_where_it_ends_inside_the_limits() {
         // Begun at 0.002 rad, a turn of +2π would end 0.002 rad past the +2π limit: begun a
         // turn lower, it ends at 0.002 rad.
-        let v = turn_start(0.002, TAU);
+        let v = turn_fit(0.002, TAU).0;
         assert!((v - (0.002 - TAU)).abs() < 1e-12, "{v}");
         // Estimated a little short of a turn, from 0.001 rad: still begun a turn lower.
-        let v = turn_start(0.001, TAU - 0.003);
+        let v = turn_fit(0.001, TAU - 0.003).0;
         assert!((v - (0.001 - TAU)).abs() < 1e-12, "{v}");
         // Turning back from 6.2 rad: from there (it ends at −0.08 rad).
-        assert!((turn_start(6.2, -TAU) - 6.2).abs() < 1e-12);
+        assert!((turn_fit(6.2, -TAU).0 - 6.2).abs() < 1e-12);
         // A quarter turn from the middle stays where it is.
-        assert_eq!(turn_start(0.5, 1.5), 0.5);
+        assert_eq!(turn_fit(0.5, 1.5).0, 0.5);
+        // A whole turn from 0.005 rad fits only from −2π + 0.005, with 0.005 rad to spare;
+        // from −π there is room at both ends.
+        let (start, room) = turn_fit(0.005, TAU);
+        assert!((start - (0.005 - TAU)).abs() < 1e-12 && (room - 0.005).abs() < 1e-9);
+        let (start, room) = turn_fit(-std::f64::consts::PI, TAU);
+        assert_eq!(start, -std::f64::consts::PI);
+        assert!(
+            (room - (std::f64::consts::PI - 0.05 * TAU)).abs() < 1e-9,
+            "{room}"
+        );
     }
 
     #[test]
