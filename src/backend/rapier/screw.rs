@@ -194,16 +194,8 @@ impl RapierBackend<'_> {
         // kitting noise); the wrist flipped, the same flange pose has the last joint half a
         // turn round.
         let postures = self.free_postures(arm, flange, &[], None, TURN_BRANCHES)?;
-        let mut goals: Vec<(bool, Joints)> = (postures.into_iter())
-            .map(|q| {
-                let (q, room) = fit(self, q);
-                (room.is_some_and(|r| r >= TURN_ROOM), q)
-            })
-            .collect();
-        goals.sort_by_key(|(roomy, _)| !roomy);
-        goals.truncate(GOAL_BRANCHES);
-        let goals = goals.into_iter().map(|(_, q)| q).collect();
-        let path = self.plan_to_any(arm, goals, None)?;
+        let fitted = postures.into_iter().map(|q| fit(self, q)).collect();
+        let path = self.plan_to_any(arm, roomy_first(fitted), None)?;
         self.follow(arm, &path, 1.0)
     }
 
@@ -224,6 +216,18 @@ impl RapierBackend<'_> {
 
 /// How much more than estimated the last joint is taken to turn when its start is chosen.
 const TURN_SLACK: f64 = 1.05;
+
+/// Of the postures for a turn (each with the room its turn leaves the last joint, `None`: not
+/// estimated), the first [`GOAL_BRANCHES`]: those leaving [`TURN_ROOM`] first, else in the
+/// order given (best first).
+fn roomy_first(fitted: Vec<(Joints, Option<f64>)>) -> Vec<Joints> {
+    let mut goals: Vec<(bool, Joints)> = (fitted.into_iter())
+        .map(|(q, room)| (room.is_some_and(|r| r >= TURN_ROOM), q))
+        .collect();
+    goals.sort_by_key(|(roomy, _)| !roomy);
+    goals.truncate(GOAL_BRANCHES);
+    goals.into_iter().map(|(_, q)| q).collect()
+}
 
 /// Of the last joint's representatives of `q5` (±2π), the one from which a turn of `need`
 /// radians (taken [`TURN_SLACK`] times over) keeps farthest inside the joint's limits at both
@@ -290,6 +294,20 @@ mod tests {
             (room - (std::f64::consts::PI - 0.05 * TAU)).abs() < 1e-9,
             "{room}"
         );
+    }
+
+    #[test]
+    fn postures_whose_turn_leaves_the_wrist_room_come_first() {
+        let q = |k: f64| [k, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let fitted = vec![
+            (q(1.0), Some(0.02)),
+            (q(2.0), None),
+            (q(3.0), Some(2.8)),
+            (q(4.0), Some(0.1)),
+            (q(5.0), Some(TURN_ROOM)),
+        ];
+        // The two with room, in their order, then the best of the rest; three at most.
+        assert_eq!(roomy_first(fitted), [q(3.0), q(5.0), q(1.0)]);
     }
 
     #[test]
