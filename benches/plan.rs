@@ -50,104 +50,22 @@ fn queries_per_plan() -> usize {
         .count()
 }
 
-const BASE: &str = "Base:1";
 const CELL: f64 = 70.0;
-const SNAPSHOTS: usize = 3;
 
-/// A generated document under construction. All parts are axis-aligned boxes: a surface point
-/// in a part frame is its world point minus the part's centre.
-#[derive(Default)]
+#[path = "../tests/common/plan_doc.rs"]
+mod plan_doc;
+use plan_doc::{Doc, BASE};
+
+/// A generated document under construction (common/plan_doc.rs), every part with a grasp.
 struct Gen {
-    parts: Vec<Value>,
-    relations: Vec<Value>,
-    centres: HashMap<String, [f64; 3]>,
-    counters: HashMap<String, usize>,
-    /// Per snapshot: parts and relations added, relations removed.
-    added_parts: [Vec<String>; SNAPSHOTS],
-    added_relations: [Vec<String>; SNAPSHOTS],
-    removed_relations: [Vec<String>; SNAPSHOTS],
+    doc: Doc,
 }
 
 impl Gen {
-    fn count(&mut self, key: &str) -> usize {
-        let c = self.counters.entry(key.to_string()).or_insert(0);
-        *c += 1;
-        *c
-    }
-
-    fn part(
-        &mut self,
-        component: &str,
-        centre: [f64; 3],
-        size: [f64; 3],
-        snapshot: usize,
-    ) -> String {
-        let name = format!("{component}:{}", self.count(component));
-        self.parts.push(json!({
-            "name": name,
-            "pose": {"position": centre},
-            "grasp": {"position": [0, 0, size[2] / 2.0]},
-            "shape": {"box": {"size": size}}
-        }));
-        self.centres.insert(name.clone(), centre);
-        self.added_parts[snapshot].push(name.clone());
-        name
-    }
-
-    fn local(&self, part: &str, w: [f64; 3]) -> [f64; 3] {
-        let c = self.centres[part];
-        [w[0] - c[0], w[1] - c[1], w[2] - c[2]]
-    }
-
-    /// A relation with surfaces in world coordinates; `distance` overrides the geometric offset.
-    #[allow(clippy::too_many_arguments)]
-    fn relation(
-        &mut self,
-        kind: &str,
-        suffix: &str,
-        parent: &str,
-        child: &str,
-        parent_surface: ([f64; 3], [f64; 3]),
-        child_surface: ([f64; 3], [f64; 3]),
-        distance: Option<f64>,
-        added: usize,
-        removed: Option<usize>,
-    ) {
-        let type_name = match kind {
-            "mate" => "Mate",
-            "insert" => "Insert",
-            _ => "Rigid",
-        };
-        let name = format!("{type_name}:{}{suffix}", self.count(type_name));
-        let mut r = json!({
-            "name": name, "type": kind, "parent": parent, "child": child,
-            "parent_surface": {"point": self.local(parent, parent_surface.0), "normal": parent_surface.1},
-            "child_surface": {"point": self.local(child, child_surface.0), "normal": child_surface.1}
-        });
-        if let Some(d) = distance {
-            r["distance"] = json!(d);
+    fn new() -> Gen {
+        Gen {
+            doc: Doc::new(false, true),
         }
-        self.relations.push(r);
-        self.added_relations[added].push(name.clone());
-        if let Some(s) = removed {
-            self.removed_relations[s].push(name);
-        }
-    }
-
-    /// `child`'s bottom face on `parent`'s top face at height `z`: offset 0.
-    fn mate_on(&mut self, parent: &str, child: &str, x: f64, y: f64, z: f64, added: usize) {
-        let (up, down) = ([0.0, 0.0, 1.0], [0.0, 0.0, -1.0]);
-        self.relation(
-            "mate",
-            "",
-            parent,
-            child,
-            ([x, y, z], up),
-            ([x, y, z], down),
-            None,
-            added,
-            None,
-        );
     }
 
     /// Five blocks, three in snapshot 1 and two in snapshot 2.
@@ -156,8 +74,10 @@ impl Gen {
         for level in 0..blocks {
             let s = usize::from(level >= 3);
             let z = 10.0 + level as f64 * 20.0;
-            let b = self.part("Block", [cx, cy, z + 10.0], [20.0, 20.0, 20.0], s);
-            self.mate_on(&below, &b, cx, cy, z, s);
+            let b = self
+                .doc
+                .part("Block", [cx, cy, z + 10.0], [20.0, 20.0, 20.0], s);
+            self.doc.mate_on(&below, &b, cx, cy, z, s);
             below = b;
         }
     }
@@ -169,16 +89,18 @@ impl Gen {
         let pitch = 8.0;
         let size = g as f64 * pitch + 8.0;
         let top = 16.0;
-        let plate = self.part("Plate", [cx, cy, 13.0], [size, size, 6.0], 0);
-        self.mate_on(BASE, &plate, cx, cy, 10.0, 0);
+        let plate = self.doc.part("Plate", [cx, cy, 13.0], [size, size, 6.0], 0);
+        self.doc.mate_on(BASE, &plate, cx, cy, 10.0, 0);
         for k in 0..screws {
             let x = cx + (k % g) as f64 * pitch - (g - 1) as f64 * pitch / 2.0;
             let y = cy + (k / g) as f64 * pitch - (g - 1) as f64 * pitch / 2.0;
-            let s = self.part("Screw", [x, y, top - 1.0], [4.0, 4.0, 10.0], 0);
+            let s = self
+                .doc
+                .part("Screw", [x, y, top - 1.0], [4.0, 4.0, 10.0], 0);
             let hole = ([x, y, top], [0.0, 0.0, 1.0]);
             let tip = ([x, y, top - 6.0], [0.0, 0.0, -1.0]);
             if k % presat_every == 0 {
-                self.relation(
+                self.doc.relation(
                     "rigid",
                     "_PRESAT",
                     &plate,
@@ -189,9 +111,11 @@ impl Gen {
                     0,
                     Some(2),
                 );
-                self.relation("rigid", "", &plate, &s, hole, tip, None, 2, None);
+                self.doc
+                    .relation("rigid", "", &plate, &s, hole, tip, None, 2, None);
             } else {
-                self.relation("rigid", "", &plate, &s, hole, tip, None, 0, None);
+                self.doc
+                    .relation("rigid", "", &plate, &s, hole, tip, None, 0, None);
             }
         }
     }
@@ -200,10 +124,12 @@ impl Gen {
     /// on its head surface (offsets 1, 2, 8, 9, 13 mm). Snapshot 2.
     fn sub(&mut self, cx: f64, cy: f64) {
         let (zc, s) = (25.0, 1);
-        let upright = self.part("Upright", [cx, cy, zc], [6.0, 30.0, 30.0], s);
-        self.mate_on(BASE, &upright, cx, cy, 10.0, s);
+        let upright = self.doc.part("Upright", [cx, cy, zc], [6.0, 30.0, 30.0], s);
+        self.doc.mate_on(BASE, &upright, cx, cy, 10.0, s);
         let r = cx - 5.0;
-        let bolt = self.part("Bolt", [r + 11.0, cy, zc], [30.0, 6.0, 6.0], s);
+        let bolt = self
+            .doc
+            .part("Bolt", [r + 11.0, cy, zc], [30.0, 6.0, 6.0], s);
         let reference = ([r, cy, zc], [1.0, 0.0, 0.0]);
         for (component, from, width) in [
             ("Washer", 0.0, 1.0),
@@ -215,8 +141,12 @@ impl Gen {
             let far = r + from + width;
             let child = match component {
                 "" => upright.clone(),
-                "Nut" => self.part("Nut", [far - width / 2.0, cy, zc], [4.0, 10.0, 10.0], s),
-                c => self.part(c, [far - width / 2.0, cy, zc], [1.0, 12.0, 12.0], s),
+                "Nut" => self
+                    .doc
+                    .part("Nut", [far - width / 2.0, cy, zc], [4.0, 10.0, 10.0], s),
+                c => self
+                    .doc
+                    .part(c, [far - width / 2.0, cy, zc], [1.0, 12.0, 12.0], s),
             };
             let kind = if component == "Nut" {
                 "rigid"
@@ -224,42 +154,35 @@ impl Gen {
                 "insert"
             };
             let surface = ([far, cy, zc], [1.0, 0.0, 0.0]);
-            self.relation(kind, "", &bolt, &child, reference, surface, None, s, None);
+            self.doc
+                .relation(kind, "", &bolt, &child, reference, surface, None, s, None);
         }
     }
 
     fn document(self, name: &str, size: [f64; 2], centre: [f64; 2]) -> Value {
-        let mut parts = vec![json!({
+        let base = json!({
             "name": BASE, "grounded": true,
             "pose": {"position": [centre[0], centre[1], 5.0]},
             "shape": {"box": {"size": [size[0], size[1], 10.0]}}
-        })];
-        parts.extend(self.parts);
-        let mut first_parts = vec![BASE.to_string()];
-        first_parts.extend(self.added_parts[0].iter().cloned());
+        });
+        let d = &self.doc;
+        let mut first_parts = vec![json!(BASE)];
+        first_parts.extend(d.parts_added(0));
         let snapshots = json!([
-            {"name": "1", "parts": first_parts, "relations": self.added_relations[0]},
-            {"name": "2", "extends": "1", "add_parts": self.added_parts[1],
-             "add_relations": self.added_relations[1]},
-            {"name": "3", "extends": "2", "remove_relations": self.removed_relations[2],
-             "add_relations": self.added_relations[2]}
+            {"name": "1", "parts": first_parts, "relations": d.relations_added(0)},
+            {"name": "2", "extends": "1", "add_parts": d.parts_added(1),
+             "add_relations": d.relations_added(1)},
+            {"name": "3", "extends": "2", "remove_relations": d.relations_removed(2),
+             "add_relations": d.relations_added(2)}
         ]);
-        json!({
-            "flexasm": "assembly/1",
-            "name": name,
-            "length_unit": "mm",
-            "parts": parts,
-            "relations": self.relations,
-            "snapshots": snapshots
-        })
+        self.doc.document(name, base, snapshots)
     }
 }
 
 /// A mixed assembly of exactly `n` parts (`n ≥ 30`).
 fn generate(n: usize) -> Value {
-    let mut g = Gen::default();
-    // The base's centre is the origin of every base-local point: put it at (0, 0).
-    g.centres.insert(BASE.to_string(), [0.0, 0.0, 5.0]);
+    // The base's centre is the origin of every base-local point: at (0, 0).
+    let mut g = Gen::new();
     let big = n / 10;
     // Features in rotation: stack (5 parts), fan (17), subassembly (6); 28 parts per round.
     let rest = n - 1 - (big + 1);
@@ -309,13 +232,14 @@ fn generate(n: usize) -> Value {
 
 /// One column of `n` blocks on the base.
 fn column(n: usize) -> Value {
-    let mut g = Gen::default();
-    g.centres.insert(BASE.to_string(), [0.0, 0.0, 5.0]);
+    let mut g = Gen::new();
     let mut below = BASE.to_string();
     for level in 0..n {
         let z = 10.0 + level as f64 * 20.0;
-        let b = g.part("Block", [0.0, 0.0, z + 10.0], [20.0, 20.0, 20.0], 0);
-        g.mate_on(&below, &b, 0.0, 0.0, z, 0);
+        let b = g
+            .doc
+            .part("Block", [0.0, 0.0, z + 10.0], [20.0, 20.0, 20.0], 0);
+        g.doc.mate_on(&below, &b, 0.0, 0.0, z, 0);
         below = b;
     }
     let mut doc = g.document(&format!("column-{n}"), [40.0, 40.0], [0.0, 0.0]);
@@ -327,8 +251,7 @@ fn column(n: usize) -> Value {
 /// children, the fan-out Group (Alg. 5.4) works on. `touching`: pitch 20, each block touches its
 /// neighbours (one contact group, a chain); otherwise pitch 30 (`k` groups).
 fn row(k: usize, touching: bool) -> Value {
-    let mut g = Gen::default();
-    g.centres.insert(BASE.to_string(), [0.0, 0.0, 5.0]);
+    let mut g = Gen::new();
     let pitch = if touching { 20.0 } else { 30.0 };
     let mut xs: Vec<usize> = (0..k).collect();
     // Fisher-Yates with SplitMix64, seed 1: deterministic.
@@ -345,8 +268,8 @@ fn row(k: usize, touching: bool) -> Value {
     }
     for i in xs {
         let x = i as f64 * pitch;
-        let b = g.part("Block", [x, 0.0, 20.0], [20.0, 20.0, 20.0], 0);
-        g.mate_on(BASE, &b, x, 0.0, 10.0, 0);
+        let b = g.doc.part("Block", [x, 0.0, 20.0], [20.0, 20.0, 20.0], 0);
+        g.doc.mate_on(BASE, &b, x, 0.0, 10.0, 0);
     }
     let length = k as f64 * pitch;
     let mut doc = g.document(
