@@ -115,14 +115,13 @@ pub fn check_graph(schema: &Schema, triples: &[Triple]) -> Vec<Finding> {
             }
             continue;
         }
-        if let Some(decl) = schema.object_properties.get(p) {
+        // A declared property: its value checked against its range here, its domain and
+        // functionality below, the same for both kinds.
+        let declared = if let Some(decl) = schema.object_properties.get(p) {
             match &t.object {
-                Term::NamedNode(_) => {
+                Term::NamedNode(n) => {
                     if let Some(range) = &decl.range {
-                        let obj = NamedOrBlankNode::from(match &t.object {
-                            Term::NamedNode(n) => n.clone(),
-                            _ => unreachable!(),
-                        });
+                        let obj = NamedOrBlankNode::from(n.clone());
                         if !is_a(&obj, std::slice::from_ref(range)) {
                             fail(
                                 &t.subject,
@@ -136,21 +135,7 @@ pub fn check_graph(schema: &Schema, triples: &[Triple]) -> Vec<Finding> {
                     format!("<{p}> is an object property but has the value {other}"),
                 ),
             }
-            if !decl.domain.is_empty() && !is_a(&t.subject, &decl.domain) {
-                fail(
-                    &t.subject,
-                    format!(
-                        "uses <{p}> but is not of its domain ({})",
-                        decl.domain.join(" or ")
-                    ),
-                );
-            }
-            if decl.functional {
-                values
-                    .entry((t.subject.to_string(), p.into()))
-                    .or_default()
-                    .insert(t.object.to_string());
-            }
+            Some((&decl.domain, decl.functional))
         } else if let Some(decl) = schema.data_properties.get(p) {
             match &t.object {
                 Term::Literal(l) => {
@@ -173,30 +158,36 @@ pub fn check_graph(schema: &Schema, triples: &[Triple]) -> Vec<Finding> {
                     format!("<{p}> is a data property but has the value {other}"),
                 ),
             }
-            if !decl.domain.is_empty() && !is_a(&t.subject, &decl.domain) {
+            Some((&decl.domain, decl.functional))
+        } else {
+            if !ALLOWED_PREDICATES.contains(&p) && !schema.annotation_properties.contains(p) {
+                fail(
+                    &t.subject,
+                    format!("uses <{p}>, which the schema does not declare"),
+                );
+            } else if (t.predicate == rdfs::LABEL || t.predicate == rdfs::COMMENT)
+                && !matches!(t.object, Term::Literal(_))
+            {
+                fail(&t.subject, format!("<{p}> must be a literal"));
+            }
+            None
+        };
+        if let Some((domain, functional)) = declared {
+            if !domain.is_empty() && !is_a(&t.subject, domain) {
                 fail(
                     &t.subject,
                     format!(
                         "uses <{p}> but is not of its domain ({})",
-                        decl.domain.join(" or ")
+                        domain.join(" or ")
                     ),
                 );
             }
-            if decl.functional {
+            if functional {
                 values
                     .entry((t.subject.to_string(), p.into()))
                     .or_default()
                     .insert(t.object.to_string());
             }
-        } else if !ALLOWED_PREDICATES.contains(&p) && !schema.annotation_properties.contains(p) {
-            fail(
-                &t.subject,
-                format!("uses <{p}>, which the schema does not declare"),
-            );
-        } else if (t.predicate == rdfs::LABEL || t.predicate == rdfs::COMMENT)
-            && !matches!(t.object, Term::Literal(_))
-        {
-            fail(&t.subject, format!("<{p}> must be a literal"));
         }
     }
     for ((s, p), v) in values {
