@@ -100,11 +100,20 @@ impl RapierBackend<'_> {
                     self.ik_tracking(arm, &pose, &last)?
                 }
             };
-            let jump = joint_step(&q, &last);
-            if jump > FLIP || !Ur::UR5.limits.contains(&q) {
+            let name = &self.arms[arm].name;
+            let limits = Ur::UR5.limits;
+            if let Some(j) = (0..6).find(|&j| q[j] < limits.lower[j] || q[j] > limits.upper[j]) {
                 return Err(Failure::Unreachable(format!(
-                    "{} arm: the turn passes a joint limit or a singularity (a {jump:.2} rad joint step)",
-                    self.arms[arm].name
+                    "{name} arm: the turn passes joint {}'s limit ({:.3} rad at {:.0}% of the turn)",
+                    j + 1,
+                    q[j],
+                    100.0 * step as f64 / TURN_STEPS as f64
+                )));
+            }
+            let jump = joint_step(&q, &last);
+            if jump > FLIP {
+                return Err(Failure::Unreachable(format!(
+                    "{name} arm: the turn passes a singularity (a {jump:.2} rad joint step)"
                 )));
             }
             path.push(q);
