@@ -80,11 +80,7 @@ impl RapierBackend<'_> {
         }
         self.replay = Replay::new(world.body_names(asm), self.options.frame_rate);
         self.world = Some(world);
-        self.monitor = Some(Monitor::new(CollisionWorld {
-            arms: self.arm_models(0, None),
-            obstacles: self.cell_obstacles(),
-            margin: 0.0,
-        }));
+        self.monitor = Some(Monitor::new(self.arms_in_cell(0.0)));
         self.skill = 0;
         self.outcomes.clear();
         self.findings = self.crowded.clone();
@@ -126,6 +122,21 @@ impl RapierBackend<'_> {
 }
 
 impl RapierBackend<'_> {
+    /// The arms without their pads and the cell's fixed obstacles, no parts, at `margin`: what
+    /// the collision monitor and a screw's turn check the arms against (the pads touch what
+    /// they take; the hand is in the assembly by design).
+    pub(super) fn arms_in_cell(&self, margin: f64) -> CollisionWorld {
+        let mut arms = self.arm_models(0, None);
+        for a in &mut arms {
+            a.pads.clear();
+        }
+        CollisionWorld {
+            arms,
+            obstacles: self.cell_obstacles(),
+            margin,
+        }
+    }
+
     /// The cell's fixed obstacles: the table, and the pedestal under the grounded part.
     pub(super) fn cell_obstacles(&self) -> Vec<Obstacle> {
         let mut obstacles = vec![Obstacle {

@@ -127,15 +127,7 @@ impl RapierBackend<'_> {
     /// the whole wrist round (the BDU's gear-motor screws once took the wrist into the table).
     /// The parts are left out: the hand and its screw are in the assembly by design.
     fn turn_clear_of_cell(&self, arm: usize, path: &[Joints]) -> Result<(), Failure> {
-        let mut arms = self.arm_models(arm, None);
-        for a in &mut arms {
-            a.pads.clear();
-        }
-        let world = crate::backend::motion::CollisionWorld {
-            arms,
-            obstacles: self.cell_obstacles(),
-            margin: TURN_MARGIN,
-        };
+        let world = self.arms_in_cell(TURN_MARGIN);
         let others: Vec<Joints> = self.arms.iter().map(|a| a.q).collect();
         for pair in path.windows(2) {
             (world.segment(arm, &pair[0], &pair[1], &others, &[], &[], TURN_CHECK_STEP)).map_err(
