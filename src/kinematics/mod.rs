@@ -74,7 +74,13 @@ impl JointLimits {
 
     /// Whether every angle of `q` lies within its range.
     pub fn contains(&self, q: &Joints) -> bool {
-        (0..6).all(|i| q[i] >= self.lower[i] && q[i] <= self.upper[i])
+        self.first_outside(q).is_none()
+    }
+
+    /// The first joint (0-based) whose angle in `q` lies outside its range (or is not a
+    /// number); `None` if all are within.
+    pub fn first_outside(&self, q: &Joints) -> Option<usize> {
+        (0..6).find(|&i| !(q[i] >= self.lower[i] && q[i] <= self.upper[i]))
     }
 
     /// Joint `i`'s representative of `angle` (the angle plus a multiple of 2π) within its range

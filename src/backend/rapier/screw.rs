@@ -101,8 +101,7 @@ impl RapierBackend<'_> {
                 }
             };
             let name = &self.arms[arm].name;
-            let limits = Ur::UR5.limits;
-            if let Some(j) = (0..6).find(|&j| q[j] < limits.lower[j] || q[j] > limits.upper[j]) {
+            if let Some(j) = Ur::UR5.limits.first_outside(&q) {
                 return Err(Failure::Unreachable(format!(
                     "{name} arm: the turn passes joint {}'s limit ({:.3} rad at {:.0}% of the turn)",
                     j + 1,
