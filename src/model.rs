@@ -75,6 +75,10 @@ pub struct Part {
     pub alternative_grasps: Vec<Isometry3<f64>>,
     /// Geometry.
     pub shape: Option<Shape>,
+    /// Boxes and cylinders (part frame) that approximate a mesh part where a gripper may hold
+    /// it (o2ac's collision primitives): grasps are synthesised from them as from a primitive
+    /// part's shape, while physics and checks keep the mesh. Empty for most parts.
+    pub primitives: Vec<Shape>,
     /// Mass in kg.
     pub mass: Option<f64>,
     /// Centre of mass in the part frame.

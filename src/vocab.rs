@@ -178,6 +178,8 @@ terms! {
     HAS_INERTIA = "hasInertia";
     /// The geometry of the part.
     HAS_SHAPE = "hasShape";
+    /// A box or cylinder approximating a mesh part where a gripper may hold it: grasps are synthesised from it, physics keeps the mesh.
+    HAS_PRIMITIVE = "hasPrimitive";
     /// Where a primitive shape sits in its part's frame; absent means the identity.
     SHAPE_POSE = "shapePose";
     /// The translation of the pose.

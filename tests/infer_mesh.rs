@@ -89,6 +89,7 @@ fn part(name: &str, (points, tris): Tris) -> Part {
             pose: Isometry3::identity(),
             mesh,
         }),
+        primitives: Vec::new(),
         mass: None,
         inertia: None,
     }

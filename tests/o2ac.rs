@@ -149,3 +149,87 @@ fn sidecar_problems_are_refused() {
     let loaded = import::load_document(&f).unwrap();
     assert_eq!(loaded.assembly.parts.len(), 3);
 }
+
+/// The board with `extra` appended to the peg's metadata.
+fn board_with_peg_metadata(name: &str, extra: &str) -> PathBuf {
+    let d = board(
+        name,
+        &format!("{HEADER}part_01_hole_top, part_02_inserted, 0, 0, 0, 0, 0, 0, x\n"),
+    );
+    let peg = d.join("object_metadata/peg.yaml");
+    let text = std::fs::read_to_string(&peg).unwrap() + extra;
+    std::fs::write(&peg, text).unwrap();
+    d
+}
+
+#[test]
+fn collision_primitives_become_the_parts_primitives_and_reach_the_store() {
+    let d = board_with_peg_metadata(
+        "primitives",
+        "collision_primitives:\n\
+         - type: BOX \n  dimensions: [0.01, 0.01, 0.03]\n  pose: [0, 0, 0.015, 0, 0, 0]\n\
+         - type: CYLINDER\n  dimensions: [0.03, 0.004]\n  pose: [0, 0, 0.015, 0, pi/2, 0]\n\
+         - type: SPHERE\n  dimensions: [0.01]\n  pose: [0, 0, 0, 0, 0, 0]\n",
+    );
+    let loaded = import::load_document(&d).unwrap();
+    let peg = (loaded.assembly.parts.iter())
+        .find(|p| p.name == "peg:1")
+        .unwrap();
+    // The sphere is not used for grasps, so it is not kept.
+    assert_eq!(peg.primitives.len(), 2, "{:?}", peg.primitives);
+    match &peg.primitives[0] {
+        flexasm::model::Shape::Box { size, pose } => {
+            assert!((size - nalgebra::Vector3::new(0.01, 0.01, 0.03)).norm() < 1e-12);
+            assert!((pose.translation.vector.z - 0.015).abs() < 1e-12);
+        }
+        other => panic!("not a box: {other:?}"),
+    }
+    match &peg.primitives[1] {
+        flexasm::model::Shape::Cylinder {
+            radius,
+            height,
+            pose,
+        } => {
+            // ROS order: height, radius; the axis is the pose's Z, here turned onto X.
+            assert_eq!((*radius, *height), (0.004, 0.03));
+            let axis = pose.rotation * nalgebra::Vector3::z();
+            assert!((axis - nalgebra::Vector3::x()).norm() < 1e-9, "{axis}");
+        }
+        other => panic!("not a cylinder: {other:?}"),
+    }
+    let kb = KnowledgeBase::new().unwrap();
+    import::import_path(&kb, &d, false).unwrap();
+    let n = kb
+        .query(&format!(
+            "SELECT (COUNT(DISTINCT ?s) AS ?n) WHERE {{ GRAPH ?g {{ ?p <{}> ?s . ?s a ?t }} }}",
+            flexasm::vocab::HAS_PRIMITIVE.as_str()
+        ))
+        .unwrap();
+    let rows = flexasm::store::rows::solutions(n).unwrap();
+    let count: u32 = flexasm::store::rows::number(&rows[0], "n").unwrap();
+    assert_eq!(count, 2);
+}
+
+#[test]
+fn malformed_collision_primitives_are_refused() {
+    let cases = [
+        (
+            "kind",
+            "collision_primitives:\n- {type: PYRAMID, dimensions: [0.01], pose: [0, 0, 0, 0, 0, 0]}\n",
+            vec!["peg.yaml: collision_primitives[0].type", "unknown primitive type `PYRAMID`"],
+        ),
+        (
+            "dims",
+            "collision_primitives:\n- {type: BOX, dimensions: [0.01, 0.02], pose: [0, 0, 0, 0, 0, 0]}\n",
+            vec!["collision_primitives[0].dimensions", "3 positive dimensions"],
+        ),
+        (
+            "pose",
+            "collision_primitives:\n- {type: CYLINDER, dimensions: [0.01, 0.002], pose: [0, 0, 0]}\n",
+            vec!["collision_primitives[0].pose", "write `pose: [x, y, z, roll, pitch, yaw]`"],
+        ),
+    ];
+    for (name, extra, expect) in cases {
+        refused(&board_with_peg_metadata(name, extra), &expect);
+    }
+}

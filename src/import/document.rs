@@ -125,6 +125,10 @@ pub struct PartDoc {
     /// Geometry of the part.
     #[serde(default)]
     pub shape: Option<ShapeDoc>,
+    /// Boxes and cylinders approximating a mesh part where a gripper may hold it: grasps are
+    /// synthesised from them (docs/assembly-format.md); no meshes.
+    #[serde(default)]
+    pub primitives: Vec<ShapeDoc>,
     /// Mass in kg.
     #[serde(default)]
     pub mass: Option<f64>,

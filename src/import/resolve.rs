@@ -347,7 +347,13 @@ impl Resolver {
             .enumerate()
             .map(|(k, g)| self.pose(&format!("{path}.alternative_grasps[{k}]"), g))
             .collect();
-        let shape = p.shape.as_ref().and_then(|s| self.shape(&path, s));
+        let shape = p
+            .shape
+            .as_ref()
+            .and_then(|s| self.shape(&format!("{path}.shape"), s));
+        let primitives = (p.primitives.iter().enumerate())
+            .filter_map(|(k, s)| self.primitive(&format!("{path}.primitives[{k}]"), s))
+            .collect();
         let mass = p
             .mass
             .map(|m| self.positive(&format!("{path}.mass"), m, "mass"));
@@ -377,6 +383,7 @@ impl Resolver {
             grasp,
             alternative_grasps,
             shape,
+            primitives,
             mass,
             center_of_mass,
             inertia,

@@ -176,7 +176,14 @@ pub fn write_assembly(
             bounding_box(&mut w, s, b);
         }
         if let Some(shape) = &p.shape {
-            shape_quads(&mut w, s, shape);
+            let n = child_of(s, "shape");
+            w.add(s, fa::HAS_SHAPE, n.clone());
+            shape_quads(&mut w, &n, shape);
+        }
+        for (k, shape) in p.primitives.iter().enumerate() {
+            let n = child_of(s, &format!("primitive-{}", k + 1));
+            w.add(s, fa::HAS_PRIMITIVE, n.clone());
+            shape_quads(&mut w, &n, shape);
         }
     }
     let relation_iris: Vec<NamedNode> = asm
@@ -287,9 +294,9 @@ fn bounding_box(w: &mut Writer, part: &NamedNode, b: &Aabb) {
     }
 }
 
-fn shape_quads(w: &mut Writer, part: &NamedNode, shape: &Shape) {
-    let n = child_of(part, "shape");
-    w.add(part, fa::HAS_SHAPE, n.clone());
+/// The individual `n` describing `shape`.
+fn shape_quads(w: &mut Writer, n: &NamedNode, shape: &Shape) {
+    let n = n.clone();
     match shape {
         Shape::Box { size, pose } => {
             w.individual(&n, fa::BOX_SHAPE);

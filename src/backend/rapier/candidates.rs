@@ -13,6 +13,7 @@ use super::synth::{
     MIN_HOLD, SHALLOW,
 };
 use super::RapierBackend;
+use crate::backend::physics::GripperSpec;
 use crate::kinematics::poses::{self, PartFrames};
 use crate::model::Shape;
 
@@ -87,55 +88,102 @@ impl RapierBackend<'_> {
     }
 
     /// The grasps of part `k` before any is judged (relative to its centre of mass): the
-    /// document's, then those synthesised from its box or cylinder.
+    /// document's, then those synthesised from its box or cylinder, or a mesh part's primitives.
     fn given_grasps(&self, k: usize) -> Vec<Isometry3<f64>> {
         let p = &self.asm.parts[k];
         let g = &self.analysis.parts[k];
         let com = Translation3::from(p.center_of_mass.coords);
         let mut given = vec![g.grasp_about_com];
         given.extend(g.alternative_grasps_about_com.iter().copied());
-        // A box can be taken from any face: those grasps join the document's, after them.
-        let depth = (self.options.gripper.pad[2] / 2.0).min(0.015);
-        let spec = &self.options.gripper;
-        match &p.shape {
-            Some(Shape::Box { size, pose }) => {
-                // Also held by less of its end: a part standing 15 mm out of its parent, or
-                // only its last few millimetres (a bearing housing in its plate).
-                for d in [depth, SHALLOW * depth, BOX_EDGE.min(depth)] {
-                    for b in box_grasps(pose, &(size / 2.0), spec.stroke, d) {
-                        given.push(com.inverse() * b);
-                    }
-                }
-            }
-            // A cylinder from its side too: held by its lower part, it leaves its top free.
-            Some(Shape::Cylinder {
-                radius,
-                height,
-                pose,
-            }) if 2.0 * radius <= spec.stroke => {
-                for b in side_grasps(pose, *radius, *height, spec.pad[1] / 2.0, depth) {
-                    given.push(com.inverse() * b);
-                }
-                // A short one also along its axis (standing: in its tray, or stood up), and a disc
-                // (it lies flat): by its rim from the end face up, the pads also only over its
-                // last millimetres (a pulley pushed onto a shaft that stands out of its back).
-                let standing = stands_up(*radius, *height);
-                if standing || *height < 2.0 * radius {
-                    let clear = if standing { 0.0 } else { END_SHALLOW[0] };
-                    for b in end_grasps(pose, *height, depth, clear) {
-                        given.push(com.inverse() * b);
-                    }
-                }
-            }
-            _ => {}
+        // A box can be taken from any face: those grasps join the document's, after them. A
+        // mesh part, from the boxes and cylinders approximating it.
+        let primitives: Vec<&Shape> = match &p.shape {
+            Some(s @ (Shape::Box { .. } | Shape::Cylinder { .. })) => vec![s],
+            _ => p.primitives.iter().collect(),
+        };
+        for shape in primitives {
+            given.extend(synthesised(shape, &self.options.gripper).map(|b| com.inverse() * b));
         }
         given
     }
 }
 
+/// The grasps synthesised from a box or cylinder (part frame): a box from any face, also by
+/// less of its end; a cylinder from its side and, a short one or a disc, along its axis.
+fn synthesised(shape: &Shape, spec: &GripperSpec) -> impl Iterator<Item = Isometry3<f64>> {
+    let depth = (spec.pad[2] / 2.0).min(0.015);
+    let mut out = Vec::new();
+    match shape {
+        Shape::Box { size, pose } => {
+            // Also held by less of its end: a part standing 15 mm out of its parent, or
+            // only its last few millimetres (a bearing housing in its plate).
+            for d in [depth, SHALLOW * depth, BOX_EDGE.min(depth)] {
+                for b in box_grasps(pose, &(size / 2.0), spec.stroke, d) {
+                    out.push(b);
+                }
+            }
+        }
+        // A cylinder from its side too: held by its lower part, it leaves its top free.
+        Shape::Cylinder {
+            radius,
+            height,
+            pose,
+        } if 2.0 * radius <= spec.stroke => {
+            for b in side_grasps(pose, *radius, *height, spec.pad[1] / 2.0, depth) {
+                out.push(b);
+            }
+            // A short one also along its axis (standing: in its tray, or stood up), and a disc
+            // (it lies flat): by its rim from the end face up, the pads also only over its
+            // last millimetres (a pulley pushed onto a shaft that stands out of its back).
+            let standing = stands_up(*radius, *height);
+            if standing || *height < 2.0 * radius {
+                let clear = if standing { 0.0 } else { END_SHALLOW[0] };
+                for b in end_grasps(pose, *height, depth, clear) {
+                    out.push(b);
+                }
+            }
+        }
+        _ => {}
+    }
+    out.into_iter()
+}
+
 #[cfg(test)]
 mod tests {
+    use nalgebra::{Translation3, Vector3};
+
     use super::super::test_support::with_backend;
+
+    #[test]
+    fn a_mesh_part_with_primitives_gets_their_grasps() {
+        let sidecar = "fixtures/o2ac/wrs2020.yaml";
+        let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../shared/data/o2ac/wrs_assembly_2020/frames_to_mate.csv");
+        if std::env::var_os("FLEXASM_O2AC_DIR").is_none() && !data.is_file() {
+            eprintln!("skipped: no o2ac data at {}", data.display());
+            return;
+        }
+        with_backend(sidecar, |b, part| {
+            let documented = |k: usize| 1 + b.analysis.parts[k].alternative_grasps_about_com.len();
+            // The motor panel: a mesh whose metadata gives its plate and its foot as boxes.
+            let k = part("panel_motor:1");
+            assert_eq!(b.asm.parts[k].primitives.len(), 2);
+            let given = b.given_grasps(k);
+            assert!(given.len() > documented(k), "{}", given.len());
+            // Among them, from the plate's face, across its 70 mm (part X) by its 5 mm ends.
+            let com = Translation3::from(b.asm.parts[k].center_of_mass.coords);
+            let across = given[documented(k)..].iter().any(|g| {
+                let g = com * g;
+                (g.rotation * Vector3::x()).x.abs() > 0.999
+                    && (g.rotation * Vector3::z()).z.abs() > 0.999
+            });
+            assert!(across, "no grasp across the plate's 70 mm");
+            // A mesh part without primitives keeps the document's grasps alone.
+            let screw = part("m4_screw:1");
+            assert!(b.asm.parts[screw].primitives.is_empty());
+            assert_eq!(b.given_grasps(screw).len(), documented(screw));
+        });
+    }
 
     #[test]
     fn a_solid_envelope_wider_than_the_stroke_has_no_grasp_and_says_why() {

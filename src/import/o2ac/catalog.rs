@@ -27,6 +27,29 @@ pub struct CatalogPart {
     pub grasps: Vec<(String, Isometry3<f64>)>,
     /// Placement of the mesh coordinates in the part frame.
     pub mesh_pose: Isometry3<f64>,
+    /// The boxes and cylinders of `collision_primitives`, in the part frame (metres).
+    pub primitives: Vec<Primitive>,
+}
+
+/// A collision primitive of the metadata, in the part frame (metres).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Primitive {
+    /// A box with its edge lengths along X, Y, Z, centred at `pose`.
+    Box {
+        /// Edge lengths.
+        size: [f64; 3],
+        /// Centre and orientation.
+        pose: Isometry3<f64>,
+    },
+    /// A cylinder along its pose's Z axis, centred there.
+    Cylinder {
+        /// Radius.
+        radius: f64,
+        /// Length along the axis.
+        height: f64,
+        /// Centre and orientation.
+        pose: Isometry3<f64>,
+    },
 }
 
 #[derive(Deserialize)]
@@ -49,6 +72,17 @@ struct Metadata {
     grasp_points: Vec<Grasp>,
     #[serde(default)]
     mesh_pose: Vec<MeshPose>,
+    #[serde(default)]
+    collision_primitives: Vec<RawPrimitive>,
+}
+
+/// `collision_primitives[]`: a ROS `SolidPrimitive` type name, its dimensions (BOX x, y, z;
+/// CYLINDER height, radius) and its pose `[x, y, z, roll, pitch, yaw]`.
+#[derive(Deserialize)]
+struct RawPrimitive {
+    r#type: String,
+    dimensions: Vec<Number>,
+    pose: Vec<Number>,
 }
 
 #[derive(Deserialize)]
@@ -107,7 +141,10 @@ fn pose_of(values: &[Number], place: &str, problems: &mut Vec<Problem>) -> Isome
         problems.push(Problem::new(
             place,
             format!("has {} numbers, not 6", values.len()),
-            "write `pose_xyzrpy: [x, y, z, roll, pitch, yaw]`",
+            format!(
+                "write `{}: [x, y, z, roll, pitch, yaw]`",
+                place.rsplit('.').next().unwrap_or("pose_xyzrpy")
+            ),
         ));
         return Isometry3::identity();
     }
@@ -123,6 +160,54 @@ fn pose_of(values: &[Number], place: &str, problems: &mut Vec<Problem>) -> Isome
         }
     }
     xyzrpy([v[0], v[1], v[2]], [v[3], v[4], v[5]])
+}
+
+/// A box or cylinder from `c` (at `place`); `None` for a sphere or cone, which grasp synthesis
+/// does not use, and for a malformed entry (its problem added).
+fn primitive(c: &RawPrimitive, place: &str, problems: &mut Vec<Problem>) -> Option<Primitive> {
+    let kind = c.r#type.trim().to_ascii_uppercase();
+    let wanted = match kind.as_str() {
+        "BOX" => 3,
+        "CYLINDER" => 2,
+        "SPHERE" | "CONE" => return None,
+        _ => {
+            problems.push(Problem::new(
+                format!("{place}.type"),
+                format!("unknown primitive type `{}`", c.r#type.trim()),
+                "write BOX, CYLINDER, SPHERE or CONE",
+            ));
+            return None;
+        }
+    };
+    let pose = pose_of(&c.pose, &format!("{place}.pose"), problems);
+    let dims: Vec<f64> = c.dimensions.iter().filter_map(|n| n.value().ok()).collect();
+    if dims.len() != wanted
+        || c.dimensions.len() != wanted
+        || dims.iter().any(|d| !(d.is_finite() && *d > 0.0))
+    {
+        problems.push(Problem::new(
+            format!("{place}.dimensions"),
+            format!("a {kind} needs {wanted} positive dimensions"),
+            if wanted == 3 {
+                "write `dimensions: [x, y, z]` in metres"
+            } else {
+                "write `dimensions: [height, radius]` in metres"
+            },
+        ));
+        return None;
+    }
+    Some(if wanted == 3 {
+        Primitive::Box {
+            size: [dims[0], dims[1], dims[2]],
+            pose,
+        }
+    } else {
+        Primitive::Cylinder {
+            height: dims[0],
+            radius: dims[1],
+            pose,
+        }
+    })
 }
 
 fn read_yaml<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T> {
@@ -179,6 +264,15 @@ pub fn read_catalog(dir: &Path) -> Result<Vec<CatalogPart>> {
             Some(m) => pose_of(&m.pose_xyzrpy, &place("mesh_pose", 0), &mut problems),
             None => Isometry3::identity(),
         };
+        let primitives = (meta.collision_primitives.iter().enumerate())
+            .filter_map(|(k, c)| {
+                primitive(
+                    c,
+                    &format!("{name}.yaml: collision_primitives[{k}]"),
+                    &mut problems,
+                )
+            })
+            .collect();
         if problems.len() > before && file_of_problems.is_none() {
             file_of_problems = Some(meta_path.clone());
         }
@@ -190,6 +284,7 @@ pub fn read_catalog(dir: &Path) -> Result<Vec<CatalogPart>> {
             subframes,
             grasps,
             mesh_pose,
+            primitives,
         });
     }
     if !problems.is_empty() {

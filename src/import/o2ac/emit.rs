@@ -5,6 +5,7 @@ use std::collections::HashMap;
 
 use nalgebra::{Isometry3, Point3, Vector3};
 
+use super::catalog::Primitive;
 use super::sidecar::Sidecar;
 use super::{Builder, Mating};
 use crate::import::document::*;
@@ -15,6 +16,30 @@ fn pose_doc(p: &Isometry3<f64>) -> PoseDoc {
         position: Some(p.translation.vector.into()),
         orientation: Some([q.i, q.j, q.k, q.w]),
         rpy: None,
+    }
+}
+
+fn primitive_doc(p: &Primitive) -> ShapeDoc {
+    let (r#box, cylinder, pose) = match p {
+        Primitive::Box { size, pose } => (Some(BoxShapeDoc { size: *size }), None, pose),
+        Primitive::Cylinder {
+            radius,
+            height,
+            pose,
+        } => (
+            None,
+            Some(CylinderShapeDoc {
+                radius: *radius,
+                height: *height,
+            }),
+            pose,
+        ),
+    };
+    ShapeDoc {
+        r#box,
+        cylinder,
+        mesh: None,
+        pose: Some(pose_doc(pose)),
     }
 }
 
@@ -76,6 +101,7 @@ pub(super) fn to_document(
                     }),
                     pose: (c.mesh_pose != Isometry3::identity()).then(|| pose_doc(&c.mesh_pose)),
                 }),
+                primitives: c.primitives.iter().map(primitive_doc).collect(),
                 mass: side.masses.get(name).copied(),
                 center_of_mass: None,
                 inertia: None,

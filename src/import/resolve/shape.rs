@@ -9,8 +9,22 @@ use crate::import::document::ShapeDoc;
 use crate::model::Shape;
 
 impl Resolver {
-    pub(super) fn shape(&mut self, part_path: &str, s: &ShapeDoc) -> Option<Shape> {
-        let path = format!("{part_path}.shape");
+    /// A box or cylinder approximating a mesh part (`primitives[k]` at `path`): no mesh.
+    pub(super) fn primitive(&mut self, path: &str, s: &ShapeDoc) -> Option<Shape> {
+        if s.mesh.is_some() {
+            self.fail(
+                format!("{path}.mesh"),
+                "a primitive cannot be a mesh",
+                "give a `box` or a `cylinder` (the part's own mesh goes in `shape`)",
+            );
+            return None;
+        }
+        self.shape(path, s)
+    }
+
+    /// The shape at `path` (`parts[i].shape`, or a primitive).
+    pub(super) fn shape(&mut self, path: &str, s: &ShapeDoc) -> Option<Shape> {
+        let path = path.to_string();
         let given = [s.r#box.is_some(), s.cylinder.is_some(), s.mesh.is_some()]
             .iter()
             .filter(|b| **b)
