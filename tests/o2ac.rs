@@ -148,6 +148,29 @@ fn sidecar_problems_are_refused() {
     );
     let loaded = import::load_document(&f).unwrap();
     assert_eq!(loaded.assembly.parts.len(), 3);
+    // Primitives for a component o2ac gives none, for every instance; an unknown component
+    // and a mesh among them are refused.
+    let peg_head = "primitives:\n  peg:\n    - {cylinder: {radius: 0.004, height: 0.005}, pose: {position: [0, 0, 0.0275]}}\n";
+    let f = write("primitives.yaml", peg_head);
+    let loaded = import::load_document(&f).unwrap();
+    let peg = (loaded.assembly.parts.iter()).find(|p| p.name == "peg:1");
+    assert!(
+        matches!(peg.unwrap().primitives[..], [flexasm::model::Shape::Cylinder { radius, .. }] if radius == 0.004)
+    );
+    refused(
+        &write(
+            "primitives-unknown.yaml",
+            &peg_head.replace("  peg:", "  washer:"),
+        ),
+        &["primitives.washer", "no part `washer` in parts_list.yaml"],
+    );
+    refused(
+        &write(
+            "primitives-mesh.yaml",
+            "primitives:\n  peg:\n    - {mesh: {path: meshes/peg.stl, unit: mm}}\n",
+        ),
+        &["primitives[0].mesh", "a primitive cannot be a mesh"],
+    );
 }
 
 /// The board with `extra` appended to the peg's metadata.

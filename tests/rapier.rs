@@ -532,3 +532,32 @@ fn the_cli_refuses_bad_backend_options_with_the_fix() {
     assert!(!ok && err.contains("rapier"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The WRS 2020 unit's motor panel (a mesh) is taken by a grasp synthesised from its o2ac
+/// collision primitives and put on the upright base within tolerance; its M4 screws have no
+/// grasp the gripper can drive them by, so when it is let go it falls, and that is reported as
+/// the reason it is left out, not taken for a collision that stops the run.
+#[test]
+fn the_wrs_motor_panel_goes_on_from_its_primitives_and_falls_without_its_screws() {
+    let data = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data/o2ac/wrs_assembly_2020/frames_to_mate.csv");
+    if std::env::var_os("FLEXASM_O2AC_DIR").is_none() && !data.is_file() {
+        eprintln!("skipped: no o2ac data at {}", data.display());
+        return;
+    }
+    let (report, _, _) = run("o2ac/wrs2020.yaml", 7, RapierOptions::default());
+    assert!(report.stop.is_none(), "{:?}", report.stop);
+    let insert = (report.records.iter())
+        .find(|r| r.kind.name() == "Insert" && r.outcome == "ok")
+        .expect("the panel's insertion succeeded");
+    let (m, rad) = insert.pose_error.unwrap();
+    assert!(m < 1e-3 && rad.to_degrees() < 1.0, "{m} m, {rad} rad");
+    let panel = (report.left_out.iter())
+        .find(|l| l.part == "panel_motor:1")
+        .expect("the panel is left out");
+    assert!(
+        panel.why.contains("did not stay where it was let go"),
+        "{}",
+        panel.why
+    );
+}

@@ -24,7 +24,7 @@ const STRAIGHT_STEP: (f64, f64) = (0.005, 0.05);
 /// without stopping.
 const BEND: f64 = 0.35;
 /// A part this far (m, rad) from where it was brought is stuck, not to be corrected.
-const JAMMED: (f64, f64) = (5e-3, 5f64.to_radians());
+pub(super) const JAMMED: (f64, f64) = (5e-3, 5f64.to_radians());
 /// A part touching nothing but the hand holding it is straightened by fine placement up to
 /// this far (m, rad) off.
 const IN_HAND: (f64, f64) = (5e-3, 15f64.to_radians());

@@ -127,6 +127,12 @@ impl RapierBackend<'_> {
                 return Ok(());
             };
             let shift = seen.translation.vector - target.translation.vector;
+            let (off, turned) = crate::kinematics::pose_error(&seen, &target);
+            if off > super::drive::JAMMED.0 || turned > super::drive::JAMMED.1 {
+                // Falling, not shifting (a panel on an upright plate before its screws):
+                // no small correction holds it; the release goes on and reports it.
+                return Ok(());
+            }
             if shift.norm() <= self.options.tolerance.0 / 2.0
                 || self.world()?.pad_contacts(arm, k) != [true, true]
             {

@@ -101,7 +101,9 @@ pub(super) fn to_document(
                     }),
                     pose: (c.mesh_pose != Isometry3::identity()).then(|| pose_doc(&c.mesh_pose)),
                 }),
-                primitives: c.primitives.iter().map(primitive_doc).collect(),
+                primitives: (c.primitives.iter().map(primitive_doc))
+                    .chain(side.primitives.get(&c.name).into_iter().flatten().cloned())
+                    .collect(),
                 mass: side.masses.get(name).copied(),
                 center_of_mass: None,
                 inertia: None,

@@ -285,6 +285,15 @@ fn build(dir: &Path, side: &Sidecar, source: &Path) -> Result<(Document, PathBuf
             matings.push(mating);
         }
     }
+    for component in side.primitives.keys() {
+        if !catalog.iter().any(|c| &c.name == component) {
+            b.problems.push(Problem::new(
+                format!("primitives.{component}"),
+                format!("no part `{component}` in parts_list.yaml"),
+                "key primitives by a component name of parts_list.yaml (e.g. `m4_screw`)",
+            ));
+        }
+    }
     for key in side.relations.keys() {
         if !raw.iter().any(|m| &m.child == key) {
             b.problems.push(Problem::new(

@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use serde::Deserialize;
 
 use super::catalog::Number;
-use crate::import::document::{ContactsDoc, PoseDoc, SnapshotDoc};
+use crate::import::document::{ContactsDoc, PoseDoc, ShapeDoc, SnapshotDoc};
 
 /// The value the `flexasm` key of a sidecar must have.
 pub const SIDECAR_TAG: &str = "o2ac-sidecar/1";
@@ -34,6 +34,11 @@ pub struct Sidecar {
     /// Masses in kg by part name.
     #[serde(default)]
     pub masses: BTreeMap<String, f64>,
+    /// Boxes and cylinders (metres, part frame) approximating a component's mesh where a
+    /// gripper may hold it, by `parts_list.yaml` name, for every instance: added to the
+    /// metadata's `collision_primitives` (a screw's head, which o2ac gives no grasp).
+    #[serde(default)]
+    pub primitives: BTreeMap<String, Vec<ShapeDoc>>,
     /// Contact gap in metres (default 0.2 mm).
     #[serde(default)]
     pub contact_tolerance: Option<f64>,
