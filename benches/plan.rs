@@ -94,29 +94,8 @@ impl Gen {
         for k in 0..screws {
             let x = cx + (k % g) as f64 * pitch - (g - 1) as f64 * pitch / 2.0;
             let y = cy + (k / g) as f64 * pitch - (g - 1) as f64 * pitch / 2.0;
-            let s = self
-                .doc
-                .part("Screw", [x, y, top - 1.0], [4.0, 4.0, 10.0], 0);
-            let hole = ([x, y, top], [0.0, 0.0, 1.0]);
-            let tip = ([x, y, top - 6.0], [0.0, 0.0, -1.0]);
-            if k % presat_every == 0 {
-                self.doc.relation(
-                    "rigid",
-                    "_PRESAT",
-                    &plate,
-                    &s,
-                    hole,
-                    tip,
-                    Some(3.0),
-                    0,
-                    Some(2),
-                );
-                self.doc
-                    .relation("rigid", "", &plate, &s, hole, tip, None, 2, None);
-            } else {
-                self.doc
-                    .relation("rigid", "", &plate, &s, hole, tip, None, 0, None);
-            }
+            let tighten = (k % presat_every == 0).then_some(2);
+            self.doc.screw_in(&plate, [x, y, top], 0, tighten);
         }
     }
 

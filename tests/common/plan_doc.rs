@@ -118,6 +118,32 @@ impl Doc {
         name
     }
 
+    /// A screw (a 4 × 4 × 10 mm box) standing in `plate` at (x, y), the plate's top at `top`:
+    /// its tip 6 mm deep when tightened (the offset), its head 4 mm above; added in snapshot
+    /// `added`. With `tighten`, it is delivered 3 mm deep (explicit, the final pose no longer
+    /// shows it: a pre-satisfied relation) and tightened in that snapshot, as the BDU's set
+    /// screws. Its name.
+    pub fn screw_in(
+        &mut self,
+        plate: &str,
+        [x, y, top]: [f64; 3],
+        added: usize,
+        tighten: Option<usize>,
+    ) -> String {
+        let s = self.part("Screw", [x, y, top - 1.0], [4.0, 4.0, 10.0], added);
+        let hole = ([x, y, top], [0.0, 0.0, 1.0]);
+        let tip = ([x, y, top - 6.0], [0.0, 0.0, -1.0]);
+        if let Some(t) = tighten {
+            let (depth, removed) = (Some(3.0), Some(t));
+            self.relation(
+                "rigid", "_PRESAT", plate, &s, hole, tip, depth, added, removed,
+            );
+        }
+        let tightened = tighten.unwrap_or(added);
+        self.relation("rigid", "", plate, &s, hole, tip, None, tightened, None);
+        s
+    }
+
     /// A face-to-face mate of `child` (bottom face) on `parent` (top face at `z`), at (x, y).
     pub fn mate_on(&mut self, parent: &str, child: &str, x: f64, y: f64, z: f64, added: usize) {
         let (up, down) = ([0.0, 0.0, 1.0], [0.0, 0.0, -1.0]);

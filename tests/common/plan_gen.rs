@@ -188,35 +188,7 @@ impl Gen {
         for (k, &(added, tighten)) in screws.iter().enumerate() {
             let x = cx + (k % g) as f64 * pitch - (g - 1) as f64 * pitch / 2.0;
             let y = cy + (k / g) as f64 * pitch - (g - 1) as f64 * pitch / 2.0;
-            // Tip 6 mm deep in the plate when tightened (the offset), head 4 mm above it.
-            let s = self
-                .doc
-                .part("Screw", [x, y, top - 1.0], [4.0, 4.0, 10.0], added);
-            let hole = ([x, y, top], [0.0, 0.0, 1.0]);
-            let tip = ([x, y, top - 6.0], [0.0, 0.0, -1.0]);
-            match tighten {
-                None => {
-                    self.doc
-                        .relation("rigid", "", &plate, &s, hole, tip, None, added, None);
-                }
-                Some(t) => {
-                    // Delivered 3 mm deep (explicit, the final pose no longer shows it), then
-                    // tightened: the BDU's set screws.
-                    self.doc.relation(
-                        "rigid",
-                        "_PRESAT",
-                        &plate,
-                        &s,
-                        hole,
-                        tip,
-                        Some(3.0),
-                        added,
-                        Some(t),
-                    );
-                    self.doc
-                        .relation("rigid", "", &plate, &s, hole, tip, None, t, None);
-                }
-            }
+            self.doc.screw_in(&plate, [x, y, top], added, tighten);
         }
     }
 
