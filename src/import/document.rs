@@ -158,6 +158,18 @@ pub struct PoseDoc {
     pub rpy: Option<[f64; 3]>,
 }
 
+impl PoseDoc {
+    /// `p` as a position and a unit quaternion (what importers of other formats write).
+    pub fn from_isometry(p: &nalgebra::Isometry3<f64>) -> PoseDoc {
+        let q = p.rotation.quaternion();
+        PoseDoc {
+            position: Some(p.translation.vector.into()),
+            orientation: Some([q.i, q.j, q.k, q.w]),
+            rpy: None,
+        }
+    }
+}
+
 /// A part's shape.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]

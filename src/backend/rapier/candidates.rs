@@ -102,7 +102,8 @@ impl RapierBackend<'_> {
             _ => p.primitives.iter().collect(),
         };
         for shape in primitives {
-            given.extend(synthesised(shape, &self.options.gripper).map(|b| com.inverse() * b));
+            let synthesised = synthesised(shape, &self.options.gripper);
+            given.extend(synthesised.into_iter().map(|b| com.inverse() * b));
         }
         given
     }
@@ -110,7 +111,7 @@ impl RapierBackend<'_> {
 
 /// The grasps synthesised from a box or cylinder (part frame): a box from any face, also by
 /// less of its end; a cylinder from its side and, a short one or a disc, along its axis.
-fn synthesised(shape: &Shape, spec: &GripperSpec) -> impl Iterator<Item = Isometry3<f64>> {
+fn synthesised(shape: &Shape, spec: &GripperSpec) -> Vec<Isometry3<f64>> {
     let depth = (spec.pad[2] / 2.0).min(0.015);
     let mut out = Vec::new();
     match shape {
@@ -118,9 +119,7 @@ fn synthesised(shape: &Shape, spec: &GripperSpec) -> impl Iterator<Item = Isomet
             // Also held by less of its end: a part standing 15 mm out of its parent, or
             // only its last few millimetres (a bearing housing in its plate).
             for d in [depth, SHALLOW * depth, BOX_EDGE.min(depth)] {
-                for b in box_grasps(pose, &(size / 2.0), spec.stroke, d) {
-                    out.push(b);
-                }
+                out.extend(box_grasps(pose, &(size / 2.0), spec.stroke, d));
             }
         }
         // A cylinder from its side too: held by its lower part, it leaves its top free.
@@ -129,23 +128,25 @@ fn synthesised(shape: &Shape, spec: &GripperSpec) -> impl Iterator<Item = Isomet
             height,
             pose,
         } if 2.0 * radius <= spec.stroke => {
-            for b in side_grasps(pose, *radius, *height, spec.pad[1] / 2.0, depth) {
-                out.push(b);
-            }
+            out.extend(side_grasps(
+                pose,
+                *radius,
+                *height,
+                spec.pad[1] / 2.0,
+                depth,
+            ));
             // A short one also along its axis (standing: in its tray, or stood up), and a disc
             // (it lies flat): by its rim from the end face up, the pads also only over its
             // last millimetres (a pulley pushed onto a shaft that stands out of its back).
             let standing = stands_up(*radius, *height);
             if standing || *height < 2.0 * radius {
                 let clear = if standing { 0.0 } else { END_SHALLOW[0] };
-                for b in end_grasps(pose, *height, depth, clear) {
-                    out.push(b);
-                }
+                out.extend(end_grasps(pose, *height, depth, clear));
             }
         }
         _ => {}
     }
-    out.into_iter()
+    out
 }
 
 #[cfg(test)]

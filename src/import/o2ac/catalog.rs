@@ -11,6 +11,7 @@ use serde::Deserialize;
 
 use super::expr;
 use crate::error::{Error, Problem, Result};
+use crate::import::document::{BoxShapeDoc, CylinderShapeDoc, PoseDoc, ShapeDoc};
 
 /// One catalogue entry with its metadata.
 #[derive(Debug, Clone)]
@@ -28,28 +29,7 @@ pub struct CatalogPart {
     /// Placement of the mesh coordinates in the part frame.
     pub mesh_pose: Isometry3<f64>,
     /// The boxes and cylinders of `collision_primitives`, in the part frame (metres).
-    pub primitives: Vec<Primitive>,
-}
-
-/// A collision primitive of the metadata, in the part frame (metres).
-#[derive(Debug, Clone, PartialEq)]
-pub enum Primitive {
-    /// A box with its edge lengths along X, Y, Z, centred at `pose`.
-    Box {
-        /// Edge lengths.
-        size: [f64; 3],
-        /// Centre and orientation.
-        pose: Isometry3<f64>,
-    },
-    /// A cylinder along its pose's Z axis, centred there.
-    Cylinder {
-        /// Radius.
-        radius: f64,
-        /// Length along the axis.
-        height: f64,
-        /// Centre and orientation.
-        pose: Isometry3<f64>,
-    },
+    pub primitives: Vec<ShapeDoc>,
 }
 
 #[derive(Deserialize)]
@@ -164,7 +144,7 @@ fn pose_of(values: &[Number], place: &str, problems: &mut Vec<Problem>) -> Isome
 
 /// A box or cylinder from `c` (at `place`); `None` for a sphere or cone, which grasp synthesis
 /// does not use, and for a malformed entry (its problem added).
-fn primitive(c: &RawPrimitive, place: &str, problems: &mut Vec<Problem>) -> Option<Primitive> {
+fn primitive(c: &RawPrimitive, place: &str, problems: &mut Vec<Problem>) -> Option<ShapeDoc> {
     let kind = c.r#type.trim().to_ascii_uppercase();
     let wanted = match kind.as_str() {
         "BOX" => 3,
@@ -196,17 +176,18 @@ fn primitive(c: &RawPrimitive, place: &str, problems: &mut Vec<Problem>) -> Opti
         ));
         return None;
     }
-    Some(if wanted == 3 {
-        Primitive::Box {
-            size: [dims[0], dims[1], dims[2]],
-            pose,
-        }
+    let (r#box, cylinder) = if wanted == 3 {
+        let size = [dims[0], dims[1], dims[2]];
+        (Some(BoxShapeDoc { size }), None)
     } else {
-        Primitive::Cylinder {
-            height: dims[0],
-            radius: dims[1],
-            pose,
-        }
+        let (height, radius) = (dims[0], dims[1]);
+        (None, Some(CylinderShapeDoc { radius, height }))
+    };
+    Some(ShapeDoc {
+        r#box,
+        cylinder,
+        mesh: None,
+        pose: Some(PoseDoc::from_isometry(&pose)),
     })
 }
 

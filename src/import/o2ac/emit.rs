@@ -5,43 +5,9 @@ use std::collections::HashMap;
 
 use nalgebra::{Isometry3, Point3, Vector3};
 
-use super::catalog::Primitive;
 use super::sidecar::Sidecar;
 use super::{Builder, Mating};
 use crate::import::document::*;
-
-fn pose_doc(p: &Isometry3<f64>) -> PoseDoc {
-    let q = p.rotation.quaternion();
-    PoseDoc {
-        position: Some(p.translation.vector.into()),
-        orientation: Some([q.i, q.j, q.k, q.w]),
-        rpy: None,
-    }
-}
-
-fn primitive_doc(p: &Primitive) -> ShapeDoc {
-    let (r#box, cylinder, pose) = match p {
-        Primitive::Box { size, pose } => (Some(BoxShapeDoc { size: *size }), None, pose),
-        Primitive::Cylinder {
-            radius,
-            height,
-            pose,
-        } => (
-            None,
-            Some(CylinderShapeDoc {
-                radius: *radius,
-                height: *height,
-            }),
-            pose,
-        ),
-    };
-    ShapeDoc {
-        r#box,
-        cylinder,
-        mesh: None,
-        pose: Some(pose_doc(pose)),
-    }
-}
 
 fn surface(point: Point3<f64>, normal: Vector3<f64>) -> SurfaceDoc {
     SurfaceDoc {
@@ -82,15 +48,15 @@ pub(super) fn to_document(
             PartDoc {
                 name: name.clone(),
                 grounded: Some(i) == grounded,
-                pose: pose_doc(&poses[i].unwrap_or_else(Isometry3::identity)),
+                pose: PoseDoc::from_isometry(&poses[i].unwrap_or_else(Isometry3::identity)),
                 initial_pose: side.initial_poses.get(name).cloned(),
-                grasp: c.grasps.get(grasp).map(|g| pose_doc(&g.1)),
+                grasp: c.grasps.get(grasp).map(|g| PoseDoc::from_isometry(&g.1)),
                 alternative_grasps: c
                     .grasps
                     .iter()
                     .enumerate()
                     .filter(|(j, _)| *j != grasp)
-                    .map(|(_, g)| pose_doc(&g.1))
+                    .map(|(_, g)| PoseDoc::from_isometry(&g.1))
                     .collect(),
                 shape: c.mesh.as_ref().map(|m| ShapeDoc {
                     r#box: None,
@@ -99,10 +65,12 @@ pub(super) fn to_document(
                         path: m.clone(),
                         unit: LengthUnit::Mm,
                     }),
-                    pose: (c.mesh_pose != Isometry3::identity()).then(|| pose_doc(&c.mesh_pose)),
+                    pose: (c.mesh_pose != Isometry3::identity())
+                        .then(|| PoseDoc::from_isometry(&c.mesh_pose)),
                 }),
-                primitives: (c.primitives.iter().map(primitive_doc))
-                    .chain(side.primitives.get(&c.name).into_iter().flatten().cloned())
+                primitives: (c.primitives.iter())
+                    .chain(side.primitives.get(&c.name).into_iter().flatten())
+                    .cloned()
                     .collect(),
                 mass: side.masses.get(name).copied(),
                 center_of_mass: None,
