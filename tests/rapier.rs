@@ -533,31 +533,37 @@ fn the_cli_refuses_bad_backend_options_with_the_fix() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// The WRS 2020 unit's motor panel (a mesh) is taken by a grasp synthesised from its o2ac
-/// collision primitives and put on the upright base within tolerance; its M4 screws have no
-/// grasp the gripper can drive them by, so when it is let go it falls, and that is reported as
-/// the reason it is left out, not taken for a collision that stops the run.
+/// The WRS 2020 unit's panels (meshes) are taken by grasps synthesised from their o2ac
+/// collision primitives and put on the upright base within tolerance; their M4 screws have no
+/// grasp the gripper can drive them by, so when let go each falls, and that is reported as the
+/// reason it is left out — the bearing panel, already falling while the pads are still closed,
+/// is not gripped again and reported stuck (which stopped the run).
 #[test]
-fn the_wrs_motor_panel_goes_on_from_its_primitives_and_falls_without_its_screws() {
+fn the_wrs_panels_go_on_from_their_primitives_and_fall_without_their_screws() {
     let data = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../shared/data/o2ac/wrs_assembly_2020/frames_to_mate.csv");
     if std::env::var_os("FLEXASM_O2AC_DIR").is_none() && !data.is_file() {
         eprintln!("skipped: no o2ac data at {}", data.display());
         return;
     }
-    let (report, _, _) = run("o2ac/wrs2020.yaml", 7, RapierOptions::default());
+    let (report, _, _) = run("o2ac/wrs2020.yaml", 16, RapierOptions::default());
     assert!(report.stop.is_none(), "{:?}", report.stop);
-    let insert = (report.records.iter())
-        .find(|r| r.kind.name() == "Insert" && r.outcome == "ok")
-        .expect("the panel's insertion succeeded");
-    let (m, rad) = insert.pose_error.unwrap();
-    assert!(m < 1e-3 && rad.to_degrees() < 1.0, "{m} m, {rad} rad");
-    let panel = (report.left_out.iter())
-        .find(|l| l.part == "panel_motor:1")
-        .expect("the panel is left out");
-    assert!(
-        panel.why.contains("did not stay where it was let go"),
-        "{}",
-        panel.why
-    );
+    let inserts: Vec<_> = (report.records.iter())
+        .filter(|r| r.kind.name() == "Insert" && r.outcome == "ok")
+        .collect();
+    assert_eq!(inserts.len(), 2, "both panels go in");
+    for insert in inserts {
+        let (m, rad) = insert.pose_error.unwrap();
+        assert!(m < 1e-3 && rad.to_degrees() < 1.0, "{m} m, {rad} rad");
+    }
+    for name in ["panel_motor:1", "panel_bearing:1"] {
+        let panel = (report.left_out.iter())
+            .find(|l| l.part == name)
+            .unwrap_or_else(|| panic!("{name} is not left out: {:?}", report.left_out));
+        assert!(
+            panel.why.contains("did not stay where it was let go"),
+            "{name}: {}",
+            panel.why
+        );
+    }
 }
