@@ -247,6 +247,11 @@ fn malformed_collision_primitives_are_refused() {
             vec!["collision_primitives[0].dimensions", "3 positive dimensions"],
         ),
         (
+            "expr",
+            "collision_primitives:\n- {type: BOX, dimensions: [0.01, \"0.02*\", 0.01], pose: [0, 0, 0, 0, 0, 0]}\n",
+            vec!["collision_primitives[0].dimensions[1]", "write a number or an expression"],
+        ),
+        (
             "pose",
             "collision_primitives:\n- {type: CYLINDER, dimensions: [0.01, 0.002], pose: [0, 0, 0]}\n",
             vec!["collision_primitives[0].pose", "write `pose: [x, y, z, roll, pitch, yaw]`"],

@@ -160,11 +160,21 @@ fn primitive(c: &RawPrimitive, place: &str, problems: &mut Vec<Problem>) -> Opti
         }
     };
     let pose = pose_of(&c.pose, &format!("{place}.pose"), problems);
-    let dims: Vec<f64> = c.dimensions.iter().filter_map(|n| n.value().ok()).collect();
-    if dims.len() != wanted
-        || c.dimensions.len() != wanted
-        || dims.iter().any(|d| !(d.is_finite() && *d > 0.0))
-    {
+    let mut dims = Vec::new();
+    for (k, n) in c.dimensions.iter().enumerate() {
+        match n.value() {
+            Ok(d) => dims.push(d),
+            Err(e) => {
+                problems.push(Problem::new(
+                    format!("{place}.dimensions[{k}]"),
+                    e,
+                    "write a number or an expression of numbers, `pi`, + - * / and parentheses",
+                ));
+                return None;
+            }
+        }
+    }
+    if dims.len() != wanted || dims.iter().any(|d| !(d.is_finite() && *d > 0.0)) {
         problems.push(Problem::new(
             format!("{place}.dimensions"),
             format!("a {kind} needs {wanted} positive dimensions"),
