@@ -40,6 +40,9 @@ pub struct Workcell {
     /// Per arm, its kitting tray on the table: (x range, y range) in the world, metres. Rows
     /// fill from the first x towards the second, from the first y towards the second.
     pub trays: Vec<([f64; 2], [f64; 2])>,
+    /// Per arm, where its screw tool's holder stands on the table (x, y of its centre), metres:
+    /// behind the line of the arm bases, clear of the trays and the assembly.
+    pub tool_holders: Vec<(f64, f64)>,
 }
 
 impl Default for Workcell {
@@ -67,6 +70,7 @@ impl Default for Workcell {
                 ([-0.12, -0.76], [-0.17, -0.49]),
                 ([0.12, 0.76], [-0.17, -0.49]),
             ],
+            tool_holders: vec![(-0.3, 0.35), (0.3, 0.35)],
         }
     }
 }

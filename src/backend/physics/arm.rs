@@ -31,6 +31,8 @@ pub struct ArmBodies {
     q0: Joints,
     /// The gripper, once mounted.
     pub(super) gripper: Option<super::gripper::GripperBodies>,
+    /// The screw tool, once set up in its holder.
+    pub(super) tool: Option<super::tool::ToolBodies>,
 }
 
 /// The joint frame of joint `i` (X along the joint axis, the z axis of DH frame `i - 1`).
@@ -89,6 +91,7 @@ impl CellWorld {
             joints: joints.try_into().expect("six joints"),
             q0: q,
             gripper: None,
+            tool: None,
         });
         self.arms.len() - 1
     }

@@ -59,7 +59,18 @@ pub struct GripperBodies {
     /// The two pads: bodies, colliders and joints; the first opens along +X.
     pads: [(RigidBodyHandle, ColliderHandle, MultibodyJointHandle); 2],
     /// The fixed joint holding a grasped part, with the part index.
-    pub held: Option<(usize, ImpulseJointHandle)>,
+    pub held: Option<(usize, Grip)>,
+}
+
+/// The fixed joint by which a hand holds a part.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Grip {
+    /// Between the pads: an impulse joint to the flange (the pads' friction holds it too).
+    Pads(ImpulseJointHandle),
+    /// On the screw tool's tip: the part becomes a link of the arm's multibody, exactly where
+    /// the tip took it. An impulse joint alone lets a 3 g screw sag millimetres on its 0.3 m
+    /// lever from the flange once it is turned level, nothing else holding it.
+    Tip(MultibodyJointHandle),
 }
 
 impl GripperBodies {
@@ -155,9 +166,15 @@ impl CellWorld {
     }
 
     /// Drives arm `arm`'s pads towards `opening` (metres between them, clamped to the stroke).
+    /// While they hold the screw tool they stay closed on its handle: opening them would drop
+    /// it (it is put back in its holder first, [`CellWorld::park_tool`]).
     pub fn set_opening(&mut self, arm: usize, opening: f64) {
         let Some(g) = &self.arms[arm].gripper else {
             return;
+        };
+        let opening = match &self.arms[arm].tool {
+            Some(t) if t.mounted => t.spec.grip_width(),
+            _ => opening,
         };
         let travel = ((g.spec.stroke - opening.clamp(0.0, g.spec.stroke)) / 2.0) as f32;
         for (_, _, joint) in &g.pads {
@@ -215,6 +232,7 @@ impl CellWorld {
         };
         let mut hand = vec![g.palm];
         hand.extend(g.pads.iter().map(|p| p.1));
+        hand.extend_from_slice(self.tool_colliders(arm));
         let held = g.held.map(|(k, _)| asm.parts[k].name.clone());
         let mut out = self.touched_by(asm, &hand);
         out.retain(|n| Some(n) != held.as_ref());
@@ -234,6 +252,7 @@ impl CellWorld {
         let own = own.unwrap_or_default();
         let hand: Vec<ColliderHandle> = std::iter::once(g.palm)
             .chain(g.pads.iter().map(|p| p.1))
+            .chain(self.tool_colliders(arm).iter().copied())
             .collect();
         let only = self.partners(&own).all(|c| hand.contains(&c));
         only
@@ -263,7 +282,10 @@ impl CellWorld {
     /// What the colliders `own` touch, besides each other.
     fn touched_by(&self, asm: &Assembly, own: &[ColliderHandle]) -> Vec<String> {
         let name = |other: ColliderHandle| -> String {
-            for a in &self.arms {
+            for (i, a) in self.arms.iter().enumerate() {
+                if self.tool_colliders(i).contains(&other) {
+                    return format!("{} screw tool", a.name);
+                }
                 if let Some(g) = &a.gripper {
                     if g.palm == other {
                         return format!("{} palm", a.name);
@@ -274,6 +296,14 @@ impl CellWorld {
                 }
             }
             let owner = self.world.colliders.get(other).and_then(|c| c.parent());
+            let holder = |a: &super::ArmBodies| a.tool.as_ref().map(|t| t.holder);
+            if let Some(a) = self
+                .arms
+                .iter()
+                .find(|a| owner.is_some() && holder(a) == owner)
+            {
+                return format!("{} screw tool holder", a.name);
+            }
             let k = owner.and_then(|h| self.bodies.iter().position(|b| *b == Some(h)));
             k.and_then(|k| asm.parts.get(k))
                 .map_or_else(|| "the table or pedestal".into(), |p| p.name.clone())
@@ -287,7 +317,12 @@ impl CellWorld {
     /// Attaches `part` to arm `arm`'s flange where it is now (a grasp). A hand holds one part:
     /// whatever it held before is let go of, so no joint is left behind to carry it along
     /// unseen (holding the same part again re-attaches it where it is now).
+    ///
+    /// A hand holding the screw tool holds the part on its tip: the tool is on the flange link,
+    /// so the joint has no contacts between the two (the tip's contact pushing the head off would
+    /// fight the joint holding it there).
     pub fn hold(&mut self, arm: usize, part: usize) -> bool {
+        let contacts = !self.tool_mounted(arm);
         let flange = self.arms[arm].links[5];
         let Some(part_body) = self.bodies.get(part).copied().flatten() else {
             return false;
@@ -300,26 +335,40 @@ impl CellWorld {
         };
         let joint = FixedJointBuilder::new()
             .local_frame1(a.position().inv_mul(b.position()))
-            .local_frame2(Pose::IDENTITY);
+            .local_frame2(Pose::IDENTITY)
+            .contacts_enabled(contacts);
+        if self.arms[arm].gripper.is_none() {
+            return false;
+        }
         // Only once the new grasp can be made: a refused one leaves the hand as it was.
         self.let_go(arm);
-        let handle = self
-            .world
-            .impulse_joints
-            .insert(flange, part_body, joint, true);
-        if let Some(g) = &mut self.arms[arm].gripper {
-            g.held = Some((part, handle));
-            true
+        let grip = if contacts {
+            Grip::Pads(
+                self.world
+                    .impulse_joints
+                    .insert(flange, part_body, joint, true),
+            )
         } else {
-            self.world.impulse_joints.remove(handle, true);
-            false
+            match (self.world.multibody_joints).insert(flange, part_body, joint, true) {
+                Some(handle) => Grip::Tip(handle),
+                None => return false,
+            }
+        };
+        if let Some(g) = &mut self.arms[arm].gripper {
+            g.held = Some((part, grip));
         }
+        true
     }
 
     /// Lets go of whatever arm `arm` holds (the fixed joint only; the pads stay where they are).
     pub fn let_go(&mut self, arm: usize) -> Option<usize> {
-        let (part, joint) = self.arms[arm].gripper.as_mut()?.held.take()?;
-        self.world.impulse_joints.remove(joint, true);
+        let (part, grip) = self.arms[arm].gripper.as_mut()?.held.take()?;
+        match grip {
+            Grip::Pads(joint) => {
+                self.world.impulse_joints.remove(joint, true);
+            }
+            Grip::Tip(joint) => self.world.multibody_joints.remove(joint, true),
+        }
         Some(part)
     }
 

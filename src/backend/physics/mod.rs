@@ -17,6 +17,7 @@ mod filter;
 mod gripper;
 mod rank;
 mod seat;
+mod tool;
 
 use std::collections::HashSet;
 
@@ -61,7 +62,8 @@ pub struct CellWorld {
 }
 
 pub use arm::ArmBodies;
-pub use gripper::{GripperBodies, GripperSpec, PALM_HALF};
+pub use gripper::{Grip, GripperBodies, GripperSpec, PALM_HALF};
+pub use tool::{ToolBodies, ToolSpec};
 
 fn to_pose(p: &Isometry3<f64>) -> Pose {
     let q = p.rotation.quaternion();

@@ -58,6 +58,7 @@ impl RapierBackend<'_> {
             );
             let index = world.add_arm(&name, base, home);
             world.add_gripper(index, self.options.gripper);
+            world.add_tool(index, self.options.tool, &self.tool_holder(index));
         }
         self.links.clear();
         self.inserted.clear();
@@ -77,6 +78,10 @@ impl RapierBackend<'_> {
                 self.links.insert(c, (p, j));
             }
             self.inserted.insert((c, p));
+        }
+        // Screws for the screw tool stand head up in holes of their trays until it takes them.
+        for &k in &self.tooled {
+            world.stand_in_tray(k, true);
         }
         self.replay = Replay::new(world.body_names(asm), self.options.frame_rate);
         self.world = Some(world);
@@ -148,6 +153,19 @@ impl RapierBackend<'_> {
                 (self.cell.table_thickness / 2.0) as f32,
             ),
         }];
+        // The screw tools' holder blocks (the tools in them are [`Self::collision_scene`]'s).
+        let [edge, height] = self.options.tool.holder;
+        for i in 0..self.arms.len() {
+            obstacles.push(Obstacle {
+                label: format!("{} screw tool holder", self.arms[i].name),
+                pose: self.tool_holder(i) * Translation3::new(0.0, 0.0, -height / 2.0),
+                shape: SharedShape::cuboid(
+                    (edge / 2.0) as f32,
+                    (edge / 2.0) as f32,
+                    (height / 2.0) as f32,
+                ),
+            });
+        }
         if let Some((at, half)) = self.cell.pedestal_box(self.asm) {
             obstacles.push(Obstacle {
                 label: "pedestal".into(),

@@ -23,6 +23,9 @@ impl RapierBackend<'_> {
     /// only those that give the pads [`MIN_HOLD`] of the part to hold ([`pads_hold`]) and, for a
     /// box or cylinder, that the gripper's stroke closes on ([`Self::wider_than_stroke`]).
     pub(super) fn grasp_candidates(&self, k: usize) -> Vec<Isometry3<f64>> {
+        if self.tool_grasps_of(k) {
+            return self.tool_candidates(k);
+        }
         let p = &self.asm.parts[k];
         let g = &self.analysis.parts[k];
         let spec = &self.options.gripper;

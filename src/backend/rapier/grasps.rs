@@ -108,17 +108,36 @@ impl RapierBackend<'_> {
         let frames = PartFrames::new(&self.asm.parts[k], &self.analysis.parts[k]);
         let (mut why, mut holds) = (None, false);
         let mut puts = false;
-        for g in self.grasp_candidates(k) {
-            let f = frames.with_grasp(g);
-            match self.misfit(arm, k, &f) {
-                None => {
-                    (puts, holds) = (true, true);
-                    break;
+        // With the fingers, then (a screw) with the screw tool.
+        let screw = self.is_screw(k);
+        for tool in [false, true].into_iter().filter(|&t| !t || screw) {
+            let judge = |b: &Self| {
+                let (mut puts, mut holds, mut why) = (false, false, None);
+                for g in b.grasp_candidates(k) {
+                    match b.misfit(arm, k, &frames.with_grasp(g)) {
+                        None => {
+                            (puts, holds) = (true, true);
+                            break;
+                        }
+                        Some(m) => {
+                            holds = holds || !m.at_final;
+                            why.get_or_insert(m.why);
+                        }
+                    }
                 }
-                Some(m) => {
-                    holds = holds || !m.at_final;
-                    why.get_or_insert(m.why);
-                }
+                (puts, holds, why)
+            };
+            let (p, h, w) = if tool {
+                self.with_tool(arm, k, judge)
+            } else {
+                judge(self)
+            };
+            (puts, holds) = (puts || p, holds || h);
+            if why.is_none() {
+                why = w;
+            }
+            if puts {
+                break;
             }
         }
         self.in_place.clear();
@@ -221,6 +240,7 @@ impl RapierBackend<'_> {
         self.crowded.clear();
         let n = self.asm.parts.len();
         self.kitted = vec![None; n];
+        self.tooled.clear();
         let mut turns = vec![None; n];
         // A part put on one held in the air is judged with the hand that holds that one, as
         // its own kitting turn has it hold it: those parts last.
@@ -234,7 +254,15 @@ impl RapierBackend<'_> {
                 self.snapshot = s;
                 self.in_place = before;
             }
-            let turn = self.kitting_turn(arm, k);
+            let mut turn = self.kitting_turn(arm, k);
+            if turn.is_none() && self.is_screw(k) {
+                // No finger grasp puts the screw in: the screw tool, if it does, the screw
+                // standing head up in its tray.
+                turn = self.with_tool(arm, k, |b| b.kitting_turn(arm, k));
+                if turn.is_some() {
+                    self.tooled.insert(k);
+                }
+            }
             self.in_place.clear();
             if let (Some((_, _, false)), Some(&Some((other, part)))) =
                 (turn, self.partner.held.get(k))

@@ -28,6 +28,7 @@ mod synth;
 mod take;
 #[cfg(test)]
 mod test_support;
+mod tool;
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
@@ -35,7 +36,7 @@ use nalgebra::{Isometry3, Translation3, Vector3};
 use rand::SeedableRng;
 use rapier3d::prelude::ImpulseJointHandle;
 
-use super::physics::{CellWorld, GripperSpec};
+use super::physics::{CellWorld, GripperSpec, ToolSpec};
 use super::workcell::Workcell;
 use super::{Command, ExecutionBackend, Failure, Observation, Scene};
 use crate::analyze::Analysis;
@@ -59,6 +60,8 @@ pub struct RapierOptions {
     pub workcell: Option<Workcell>,
     /// The grippers.
     pub gripper: GripperSpec,
+    /// The screw tool each arm can take from its holder ([`crate::backend::physics::ToolSpec`]).
+    pub tool: ToolSpec,
     /// Seed of every random choice (noise, the slip, the sampling planner).
     pub seed: u64,
     /// Kitting pose noise: each part's x and y offset uniformly within ± this, metres.
@@ -80,6 +83,7 @@ impl Default for RapierOptions {
         RapierOptions {
             workcell: None,
             gripper: GripperSpec::default(),
+            tool: ToolSpec::default(),
             seed: 1,
             part_noise: 0.0,
             grasp_noise: 0.0,
@@ -160,6 +164,8 @@ pub struct RapierBackend<'a> {
     pushed: Option<usize>,
     /// Parts taken with a grasp that lets go of them short of their place, to push them home.
     push_planned: BTreeSet<usize>,
+    /// Screws taken with the screw tool ([`tool`]), chosen with the kitting scene.
+    tooled: BTreeSet<usize>,
     /// The insertion begun last and not finished (child, parent): a part put back after its
     /// insertion failed part-way comes out the way it was going in.
     inserting: Option<(usize, usize)>,
@@ -224,6 +230,7 @@ impl<'a> RapierBackend<'a> {
             strayed: BTreeSet::new(),
             pushed: None,
             push_planned: BTreeSet::new(),
+            tooled: BTreeSet::new(),
             inserting: None,
             picked: HashMap::new(),
             sequence,

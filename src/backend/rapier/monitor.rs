@@ -47,6 +47,8 @@ pub(super) struct Monitor {
     seen: BTreeMap<String, Contact>,
     /// By arm and joint (0-based).
     past_limits: BTreeMap<(usize, usize), Overshoot>,
+    /// How many of each arm's hand shapes are the gripper's (a screw tool's follow).
+    gripper_shapes: usize,
 }
 
 impl Monitor {
@@ -56,12 +58,28 @@ impl Monitor {
         for arm in &mut world.arms {
             arm.pads.clear();
         }
+        let gripper_shapes = world.arms.first().map_or(0, |a| a.tool.len());
         Monitor {
+            gripper_shapes,
             world,
             steps: 0,
             seen: BTreeMap::new(),
             past_limits: BTreeMap::new(),
         }
+    }
+
+    /// Arm `arm`'s hand holds `tool` (shapes in its flange frame; none: it put it back): checked
+    /// with the hand from now on.
+    pub(super) fn set_tool(
+        &mut self,
+        arm: usize,
+        tool: Vec<(nalgebra::Isometry3<f64>, rapier3d::prelude::SharedShape)>,
+    ) {
+        let Some(a) = self.world.arms.get_mut(arm) else {
+            return;
+        };
+        a.tool.truncate(self.gripper_shapes);
+        a.tool.extend(tool);
     }
 
     /// `q` of arm `arm` as the collision check takes it: each joint past its limit replaced by

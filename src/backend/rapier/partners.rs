@@ -7,7 +7,7 @@ use std::cell::Cell;
 use nalgebra::{Isometry3, Translation3};
 
 use super::grasps::closed_width;
-use super::skills::planner_shape;
+use super::skills::obstacle_shape;
 use super::RapierBackend;
 use crate::backend::motion::{CollisionWorld, Obstacle};
 use crate::interpret::{SkillKind, SkillSequence};
@@ -32,6 +32,9 @@ pub(super) struct Hypothesis {
     /// Only grasps that hold the part where it ends count, none that lets go of it short of its
     /// place to push it home ([`super::push`]): tried first.
     pub held_home: Cell<bool>,
+    /// An arm assumed to hold its screw tool for a part ([`super::tool`]): (arm, part). The
+    /// arm's hand is modelled with it and the part's grasps are the tool's.
+    pub tool: Cell<Option<(usize, usize)>>,
 }
 
 /// Where the plan has one arm hold a part while the other arm puts a part on it.
@@ -121,10 +124,12 @@ impl RapierBackend<'_> {
         };
         self.hypothesis.posture.set(Some((arm, q)));
         let frames = PartFrames::new(&self.asm.parts[part], &self.analysis.parts[part]);
-        let room = self
-            .grasp_candidates(part)
-            .into_iter()
-            .any(|g| self.fits_alone(other, part, &frames.with_grasp(g)));
+        let fits = |b: &Self| {
+            (b.grasp_candidates(part).into_iter())
+                .any(|g| b.fits_alone(other, part, &frames.with_grasp(g)))
+        };
+        // A screw also with the screw tool, as the kitting scene may choose it.
+        let room = fits(self) || (self.is_screw(part) && self.with_tool(other, part, fits));
         self.hypothesis.posture.set(None);
         room
     }
@@ -242,7 +247,7 @@ impl RapierBackend<'_> {
     ) -> Vec<Obstacle> {
         (parts.into_iter())
             .filter_map(|j| {
-                let (local, shape) = planner_shape(&self.asm.parts[j])?;
+                let (local, shape) = obstacle_shape(&self.asm.parts[j])?;
                 Some(Obstacle {
                     label: self.asm.parts[j].name.clone(),
                     pose: moved * self.goal_pose(j) * local,

@@ -6,7 +6,7 @@ use rapier3d::prelude::SharedShape;
 
 use super::report::SkillOutcome;
 use super::RapierBackend;
-use crate::backend::motion::{ArmModel, CollisionWorld, Held, Obstacle};
+use crate::backend::motion::{to_parry, ArmModel, CollisionWorld, Held, Obstacle};
 use crate::backend::{Command, Failure};
 use crate::interpret::SkillKind;
 use crate::kinematics::{pose_error, Ur};
@@ -29,21 +29,11 @@ pub(super) struct CollisionScene {
 
 /// A part's shape for the planner, posed in the part frame: a cylinder primitive as itself
 /// (its box's corners would keep a gripper's pads off a neighbouring screw head they clear),
-/// anything else as its bounding box.
+/// anything else as its bounding box. How a carried part moves is planned with this shape;
+/// where it stands in the way, [`obstacle_shape`].
 pub(super) fn planner_shape(part: &crate::model::Part) -> Option<(Isometry3<f64>, SharedShape)> {
-    if let Some(crate::model::Shape::Cylinder {
-        radius,
-        height,
-        pose,
-    }) = &part.shape
-    {
-        // parry's cylinders run along Y.
-        let up = nalgebra::UnitQuaternion::from_axis_angle(
-            &Vector3::x_axis(),
-            std::f64::consts::FRAC_PI_2,
-        );
-        let shape = SharedShape::cylinder((height / 2.0) as f32, *radius as f32);
-        return Some((pose * up, shape));
+    if let Some(crate::model::Shape::Cylinder { .. }) = &part.shape {
+        return part.shape.as_ref().and_then(primitive_shape);
     }
     let b = part.bounding_box?;
     let half = (b.max - b.min) / 2.0;
@@ -52,6 +42,51 @@ pub(super) fn planner_shape(part: &crate::model::Part) -> Option<(Isometry3<f64>
         Isometry3::translation(centre.x, centre.y, centre.z),
         SharedShape::cuboid(half.x as f32, half.y as f32, half.z as f32),
     ))
+}
+
+/// A part's shape for the planner where it stands in the way of others: a mesh with
+/// primitives as their union, else [`planner_shape`]. An L-shaped panel's box fills the room
+/// above its plate where its screws' heads and the screw tool are, the WRS base's the room in
+/// front of its plate (three times the plate's thickness for a boss on one end). A carried part
+/// keeps its box: a grasp judged with it stays clear of more than the part.
+pub(super) fn obstacle_shape(part: &crate::model::Part) -> Option<(Isometry3<f64>, SharedShape)> {
+    if matches!(part.shape, Some(crate::model::Shape::Mesh { .. })) {
+        let pieces: Vec<_> = (part.primitives.iter())
+            .filter_map(primitive_shape)
+            .map(|(pose, shape)| (to_parry(&pose), shape))
+            .collect();
+        if !pieces.is_empty() {
+            return Some((Isometry3::identity(), SharedShape::compound(pieces)));
+        }
+    }
+    planner_shape(part)
+}
+
+/// A box or cylinder as a parry shape posed in the part frame; `None` for a mesh.
+fn primitive_shape(shape: &crate::model::Shape) -> Option<(Isometry3<f64>, SharedShape)> {
+    match shape {
+        crate::model::Shape::Cylinder {
+            radius,
+            height,
+            pose,
+        } => {
+            // parry's cylinders run along Y.
+            let up = nalgebra::UnitQuaternion::from_axis_angle(
+                &Vector3::x_axis(),
+                std::f64::consts::FRAC_PI_2,
+            );
+            let shape = SharedShape::cylinder((height / 2.0) as f32, *radius as f32);
+            Some((pose * up, shape))
+        }
+        crate::model::Shape::Box { size, pose } => {
+            let h = size / 2.0;
+            Some((
+                *pose,
+                SharedShape::cuboid(h.x as f32, h.y as f32, h.z as f32),
+            ))
+        }
+        crate::model::Shape::Mesh { .. } => None,
+    }
 }
 
 /// How far the planner keeps the arms and what they carry from everything else, metres (the
@@ -99,7 +134,17 @@ impl RapierBackend<'_> {
                     .or_else(|| self.world.as_ref().and_then(|w| w.opening(i)))
                     .unwrap_or(spec.stroke)
                     .clamp(0.0, spec.stroke);
-                let (tool, pads) = tool(opening);
+                // A hand holding the screw tool: the pads closed on its handle, the tool with it.
+                let held_tool = self.holds_tool(i);
+                let opening = if held_tool {
+                    self.options.tool.grip_width()
+                } else {
+                    opening
+                };
+                let (mut tool, pads) = tool(opening);
+                if held_tool {
+                    tool.extend(self.tool_in_flange());
+                }
                 ArmModel {
                     tool,
                     pads,
@@ -115,6 +160,17 @@ impl RapierBackend<'_> {
     pub(super) fn collision_scene(&self, arm: usize, opening: Option<f64>) -> CollisionScene {
         let arms = self.arm_models(arm, opening);
         let mut obstacles = self.cell_obstacles();
+        // The screw tools standing in their holders.
+        for i in (0..self.arms.len()).filter(|&i| !self.holds_tool(i)) {
+            let parked = self.tool_holder(i);
+            for (at, shape) in self.options.tool.shapes() {
+                obstacles.push(Obstacle {
+                    label: self.tool_label(i),
+                    pose: parked * at,
+                    shape,
+                });
+            }
+        }
         let mut held = Vec::new();
         let Some(w) = &self.world else {
             // Before the cell is built (choosing kitting turns): the grounded parts, and those
@@ -123,7 +179,7 @@ impl RapierBackend<'_> {
                 if !p.grounded && !self.in_place.contains(&k) {
                     continue;
                 }
-                if let Some((local, shape)) = planner_shape(p) {
+                if let Some((local, shape)) = obstacle_shape(p) {
                     obstacles.push(Obstacle {
                         label: p.name.clone(),
                         pose: self.goal_pose(k) * local,
@@ -143,21 +199,35 @@ impl RapierBackend<'_> {
         let carriers: Vec<Option<usize>> =
             (0..self.asm.parts.len()).map(|k| self.carrier(k)).collect();
         for (k, p) in self.asm.parts.iter().enumerate() {
-            let (Some((local, shape)), Some(pose)) = (planner_shape(p), w.pose(k)) else {
+            let Some(pose) = w.pose(k) else {
                 continue;
             };
             match carriers[k].filter(|&a| Some(a) != self.hypothesis.let_go.get()) {
-                Some(arm) => held.push(Held {
-                    arm,
-                    shape,
-                    in_flange: self.flange_commanded(arm).inverse() * pose * local,
-                    label: p.name.clone(),
-                }),
-                None => obstacles.push(Obstacle {
-                    label: p.name.clone(),
-                    pose: pose * local,
-                    shape,
-                }),
+                Some(carrier) => {
+                    // Its box for the arm carrying it; for the others, in their way.
+                    let shape = if carrier == arm {
+                        planner_shape(p)
+                    } else {
+                        obstacle_shape(p)
+                    };
+                    if let Some((local, shape)) = shape {
+                        held.push(Held {
+                            arm: carrier,
+                            shape,
+                            in_flange: self.flange_commanded(carrier).inverse() * pose * local,
+                            label: p.name.clone(),
+                        });
+                    }
+                }
+                None => {
+                    if let Some((local, shape)) = obstacle_shape(p) {
+                        obstacles.push(Obstacle {
+                            label: p.name.clone(),
+                            pose: pose * local,
+                            shape,
+                        });
+                    }
+                }
             }
         }
         CollisionScene {

@@ -22,6 +22,11 @@ impl RapierBackend<'_> {
     /// Grasp: open, go to the pre-contact pose, approach, close until both pads touch, hold;
     /// a part lying in its tray is lifted and carried to the arm's standby pose.
     pub(super) fn grasp(&mut self, arm: usize, k: usize) -> Result<(), Failure> {
+        if self.tooled.contains(&k) {
+            return self.grasp_with_tool(arm, k);
+        }
+        // The fingers take it: a screw tool in the hand goes back to its holder first.
+        self.park_tool(arm)?;
         let name = self.asm.parts[k].name.clone();
         let pose = self
             .world()?
@@ -134,7 +139,12 @@ impl RapierBackend<'_> {
 
     /// After the pads closed on `k` (lying at `pose`): eases the grip and lifts the part to
     /// the standby pose, or holds it where it is if it is in place.
-    fn take_up(&mut self, arm: usize, k: usize, pose: Isometry3<f64>) -> Result<(), Failure> {
+    pub(super) fn take_up(
+        &mut self,
+        arm: usize,
+        k: usize,
+        pose: Isometry3<f64>,
+    ) -> Result<(), Failure> {
         let stroke = self.options.gripper.stroke;
         // Held by the joint now: pads still squeezing would fight it (a light part then shakes
         // in the hand by degrees).
