@@ -461,6 +461,17 @@ impl CellWorld {
         self.world.bodies.get(h)?.colliders().first().copied()
     }
 
+    /// A part's collision shape as the physics has it, posed in the part frame (a mesh's
+    /// convex pieces: what a hand meets, a few millimetres fuller than the mesh where the
+    /// decomposition bridges a notch).
+    pub fn part_shape(&self, part: usize) -> Option<(Isometry3<f64>, SharedShape)> {
+        let c = self.world.colliders.get(self.part_collider(part)?)?;
+        let local = c
+            .position_wrt_parent()
+            .map_or(Isometry3::identity(), from_pose);
+        Some((local, c.shared_shape().clone()))
+    }
+
     /// The world pose of a part's frame (`None` without geometry).
     pub fn pose(&self, part: usize) -> Option<Isometry3<f64>> {
         let h = self.bodies.get(part).copied().flatten()?;

@@ -6,7 +6,7 @@
 use nalgebra::{Isometry3, Translation3, Unit, Vector3};
 use rapier3d::prelude::SharedShape;
 
-use super::skills::{obstacle_shape, planner_shape, MARGIN};
+use super::skills::{planner_shape, MARGIN};
 use super::RapierBackend;
 
 /// Height of the standby pose above the build point, metres.
@@ -270,7 +270,7 @@ impl RapierBackend<'_> {
         let neighbours: Vec<(bool, Isometry3<f64>, SharedShape)> = (0..self.asm.parts.len())
             .filter(|&j| j != k && (j == onto || self.carrier(j).is_none()))
             .filter_map(|j| {
-                let (l, s) = obstacle_shape(&self.asm.parts[j])?;
+                let (l, s) = self.obstacle_shape(j)?;
                 Some((j == onto, w.pose(j)? * l, s))
             })
             .collect();

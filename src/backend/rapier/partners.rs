@@ -7,7 +7,6 @@ use std::cell::Cell;
 use nalgebra::{Isometry3, Translation3};
 
 use super::grasps::closed_width;
-use super::skills::obstacle_shape;
 use super::RapierBackend;
 use crate::backend::motion::{CollisionWorld, Obstacle};
 use crate::interpret::{SkillKind, SkillSequence};
@@ -247,7 +246,7 @@ impl RapierBackend<'_> {
     ) -> Vec<Obstacle> {
         (parts.into_iter())
             .filter_map(|j| {
-                let (local, shape) = obstacle_shape(&self.asm.parts[j])?;
+                let (local, shape) = self.obstacle_shape(j)?;
                 Some(Obstacle {
                     label: self.asm.parts[j].name.clone(),
                     pose: moved * self.goal_pose(j) * local,

@@ -30,7 +30,7 @@ pub(super) struct CollisionScene {
 /// A part's shape for the planner, posed in the part frame: a cylinder primitive as itself
 /// (its box's corners would keep a gripper's pads off a neighbouring screw head they clear),
 /// anything else as its bounding box. How a carried part moves is planned with this shape;
-/// where it stands in the way, [`obstacle_shape`].
+/// where it stands in the way, [`RapierBackend::obstacle_shape`].
 pub(super) fn planner_shape(part: &crate::model::Part) -> Option<(Isometry3<f64>, SharedShape)> {
     if let Some(crate::model::Shape::Cylinder { .. }) = &part.shape {
         return part.shape.as_ref().and_then(primitive_shape);
@@ -42,24 +42,6 @@ pub(super) fn planner_shape(part: &crate::model::Part) -> Option<(Isometry3<f64>
         Isometry3::translation(centre.x, centre.y, centre.z),
         SharedShape::cuboid(half.x as f32, half.y as f32, half.z as f32),
     ))
-}
-
-/// A part's shape for the planner where it stands in the way of others: a mesh with
-/// primitives as their union, else [`planner_shape`]. An L-shaped panel's box fills the room
-/// above its plate where its screws' heads and the screw tool are, the WRS base's the room in
-/// front of its plate (three times the plate's thickness for a boss on one end). A carried part
-/// keeps its box: a grasp judged with it stays clear of more than the part.
-pub(super) fn obstacle_shape(part: &crate::model::Part) -> Option<(Isometry3<f64>, SharedShape)> {
-    if matches!(part.shape, Some(crate::model::Shape::Mesh { .. })) {
-        let pieces: Vec<_> = (part.primitives.iter())
-            .filter_map(primitive_shape)
-            .map(|(pose, shape)| (to_parry(&pose), shape))
-            .collect();
-        if !pieces.is_empty() {
-            return Some((Isometry3::identity(), SharedShape::compound(pieces)));
-        }
-    }
-    planner_shape(part)
 }
 
 /// A box or cylinder as a parry shape posed in the part frame; `None` for a mesh.
@@ -94,6 +76,31 @@ fn primitive_shape(shape: &crate::model::Shape) -> Option<(Isometry3<f64>, Share
 pub(super) const PLANNER_MARGIN: f64 = 0.005;
 
 impl RapierBackend<'_> {
+    /// Part `k`'s shape for the planner where it stands in the way of others: a mesh as the
+    /// physics has it (its convex pieces), before the cell is built as the union of its
+    /// primitives, else [`planner_shape`]. An L-shaped panel's box fills the room above its
+    /// plate where its screws' heads and the screw tool are, the WRS base's the room in front of
+    /// its plate (three times the plate's thickness for a boss on one end); the primitives are
+    /// a few millimetres short of the physics' pieces where a decomposition bridges a notch
+    /// (beside that boss), which a hand then meets. A carried part keeps its box: a grasp
+    /// judged with it stays clear of more than the part.
+    pub(super) fn obstacle_shape(&self, k: usize) -> Option<(Isometry3<f64>, SharedShape)> {
+        let part = &self.asm.parts[k];
+        if matches!(part.shape, Some(crate::model::Shape::Mesh { .. })) {
+            if let Some(shape) = self.world.as_ref().and_then(|w| w.part_shape(k)) {
+                return Some(shape);
+            }
+            let pieces: Vec<_> = (part.primitives.iter())
+                .filter_map(primitive_shape)
+                .map(|(pose, shape)| (to_parry(&pose), shape))
+                .collect();
+            if !pieces.is_empty() {
+                return Some((Isometry3::identity(), SharedShape::compound(pieces)));
+            }
+        }
+        planner_shape(part)
+    }
+
     /// Every arm's kinematic model with its gripper as it is now: the palm and the two pads at
     /// their current opening (`arm`'s at `opening` if given; the moving arm opens fully before a
     /// grasp and is closed on its part while carrying).
@@ -141,9 +148,11 @@ impl RapierBackend<'_> {
                 } else {
                     opening
                 };
-                let (mut tool, pads) = tool(opening);
+                let (tool, mut pads) = tool(opening);
                 if held_tool {
-                    tool.extend(self.tool_in_flange());
+                    // Kept as close to what it works on as the pads: its tip is on the screw's
+                    // head, its shaft a head's height off the plate under it.
+                    pads.extend(self.tool_in_flange());
                 }
                 ArmModel {
                     tool,
@@ -179,7 +188,7 @@ impl RapierBackend<'_> {
                 if !p.grounded && !self.in_place.contains(&k) {
                     continue;
                 }
-                if let Some((local, shape)) = obstacle_shape(p) {
+                if let Some((local, shape)) = self.obstacle_shape(k) {
                     obstacles.push(Obstacle {
                         label: p.name.clone(),
                         pose: self.goal_pose(k) * local,
@@ -208,7 +217,7 @@ impl RapierBackend<'_> {
                     let shape = if carrier == arm {
                         planner_shape(p)
                     } else {
-                        obstacle_shape(p)
+                        self.obstacle_shape(k)
                     };
                     if let Some((local, shape)) = shape {
                         held.push(Held {
@@ -220,7 +229,7 @@ impl RapierBackend<'_> {
                     }
                 }
                 None => {
-                    if let Some((local, shape)) = obstacle_shape(p) {
+                    if let Some((local, shape)) = self.obstacle_shape(k) {
                         obstacles.push(Obstacle {
                             label: p.name.clone(),
                             pose: pose * local,
