@@ -357,3 +357,39 @@ fn a_hand_taking_a_second_part_lets_go_of_the_first() {
     let cap = w.pose(2).unwrap();
     assert!(cap.translation.z.abs() < 2e-3, "{cap:?}");
 }
+
+#[test]
+fn the_screw_tool_goes_into_the_hand_and_holds_a_part_on_its_tip_exactly() {
+    use flexasm::backend::physics::{GripperSpec, ToolSpec};
+    let (l, cell, start, fixed) = cap_in_the_air();
+    let mut w = CellWorld::new(&l.assembly, &l.analysis, &cell, &start, &fixed);
+    let (name, base) = cell.arm_bases[0].clone();
+    let h = std::f64::consts::FRAC_PI_2;
+    let arm = w.add_arm(&name, base, [0.0, -h, h, -h, -h, 0.0]);
+    let spec = GripperSpec::default();
+    w.add_gripper(arm, spec);
+    let tool = ToolSpec::default();
+    let top = Isometry3::translation(-0.3, 0.35, tool.holder[1]);
+    w.add_tool(arm, tool, &top);
+    assert!(!w.tool_mounted(arm) && w.tool_parked_pose(arm) == Some(top));
+    assert!(w.mount_tool(arm) && w.tool_mounted(arm) && !w.mount_tool(arm));
+    // Held, the pads stay closed on the handle whatever opening is asked for.
+    w.set_opening(arm, spec.stroke);
+    w.run(0.5);
+    let opening = w.opening(arm).unwrap();
+    assert!((opening - tool.grip_width()).abs() < 2e-3, "{opening}");
+    // The cap, held on the tip where it is, does not move in the hand (an impulse joint let a
+    // 3 g screw sag millimetres on this lever).
+    let in_hand = w.flange(arm).unwrap().inverse() * w.pose(2).unwrap();
+    assert!(w.hold(arm, 2));
+    assert!(matches!(
+        w.grip(arm),
+        Some(flexasm::backend::physics::Grip::Tip(_))
+    ));
+    w.run(1.0);
+    let now = w.flange(arm).unwrap().inverse() * w.pose(2).unwrap();
+    let moved = (in_hand.inverse() * now).translation.vector.norm();
+    assert!(moved < 1e-4, "moved {moved} m in the hand");
+    assert_eq!(w.let_go(arm), Some(2));
+    assert!(w.park_tool(arm) && !w.tool_mounted(arm) && !w.park_tool(arm));
+}

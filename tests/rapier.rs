@@ -533,37 +533,46 @@ fn the_cli_refuses_bad_backend_options_with_the_fix() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// The WRS 2020 unit's panels (meshes) are taken by grasps synthesised from their o2ac
-/// collision primitives and put on the upright base within tolerance; their M4 screws have no
-/// grasp the gripper can drive them by, so when let go each falls, and that is reported as the
-/// reason it is left out — the bearing panel, already falling while the pads are still closed,
-/// is not gripped again and reported stuck (which stopped the run).
+/// The WRS unit's motor panel goes on the upright base, is held there by the left arm while
+/// the right takes its screw tool and drives both M4 screws through its foot (no finger grasp
+/// can: the palm meets the base beside the head), and stays where it is when let go.
 #[test]
-fn the_wrs_panels_go_on_from_their_primitives_and_fall_without_their_screws() {
+fn the_wrs_motor_panel_is_held_while_the_screw_tool_drives_its_screws() {
     let data = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../shared/data/o2ac/wrs_assembly_2020/frames_to_mate.csv");
     if std::env::var_os("FLEXASM_O2AC_DIR").is_none() && !data.is_file() {
         eprintln!("skipped: no o2ac data at {}", data.display());
         return;
     }
-    let (report, _, _) = run("o2ac/wrs2020.yaml", 16, RapierOptions::default());
+    let (kb, graph, loaded, seq, full) = prepared("o2ac/wrs2020.yaml", 7);
+    let mut backend = backend(&loaded, &full, RapierOptions::default());
+    let report = dispatch(&kb, &graph, &runs(&backend, &seq), &mut backend).unwrap();
     assert!(report.stop.is_none(), "{:?}", report.stop);
-    let inserts: Vec<_> = (report.records.iter())
-        .filter(|r| r.kind.name() == "Insert" && r.outcome == "ok")
+    let tool = (backend.findings.iter())
+        .find(|f| f.starts_with("screw tool:"))
+        .unwrap_or_else(|| panic!("no screw tool finding: {:?}", backend.findings));
+    assert!(
+        tool.contains("m4_screw:1") && tool.contains("m4_screw:2"),
+        "{tool}"
+    );
+    let screws: Vec<_> = (report.records.iter())
+        .filter(|r| r.kind.name() == "Screw")
         .collect();
-    assert_eq!(inserts.len(), 2, "both panels go in");
-    for insert in inserts {
-        let (m, rad) = insert.pose_error.unwrap();
+    assert_eq!(screws.len(), 2, "{:?}", backend.outcomes);
+    for r in &screws {
+        assert_eq!(r.outcome, "ok");
+        let (m, rad) = r.pose_error.unwrap();
         assert!(m < 1e-3 && rad.to_degrees() < 1.0, "{m} m, {rad} rad");
     }
-    for name in ["panel_motor:1", "panel_bearing:1"] {
-        let panel = (report.left_out.iter())
-            .find(|l| l.part == name)
-            .unwrap_or_else(|| panic!("{name} is not left out: {:?}", report.left_out));
-        assert!(
-            panel.why.contains("did not stay where it was let go"),
-            "{name}: {}",
-            panel.why
-        );
+    // The tool's tip, not the pads, held the screws.
+    let grasps = (backend.outcomes.iter()).filter(|o| {
+        o.kind == "Grasp" && o.part.as_deref().is_some_and(|p| p.starts_with("m4_screw"))
+    });
+    assert!(grasps.clone().count() == 2 && grasps.clone().all(|o| o.pad_contacts.is_none()));
+    assert!(report.left_out.is_empty(), "{:?}", report.left_out);
+    let outcomes = backend.part_outcomes();
+    for name in ["panel_motor:1", "m4_screw:1", "m4_screw:2"] {
+        let o = outcomes.iter().find(|o| o.name == name).unwrap();
+        assert!(o.within_tolerance && o.secured, "{name}: {o:?}");
     }
 }

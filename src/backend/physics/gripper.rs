@@ -372,6 +372,11 @@ impl CellWorld {
         Some(part)
     }
 
+    /// How arm `arm` holds what it holds, if anything.
+    pub fn grip(&self, arm: usize) -> Option<Grip> {
+        self.arms[arm].gripper.as_ref()?.held.map(|(_, g)| g)
+    }
+
     /// The part arm `arm` holds, if any.
     pub fn held(&self, arm: usize) -> Option<usize> {
         self.arms[arm].gripper.as_ref()?.held.map(|(p, _)| p)

@@ -83,12 +83,22 @@ impl RapierBackend<'_> {
         for &k in &self.tooled {
             world.stand_in_tray(k, true);
         }
+        let tooled: Vec<&str> = (self.tooled.iter())
+            .map(|&k| self.asm.parts[k].name.as_str())
+            .collect();
+        let tool_finding = (!tooled.is_empty()).then(|| {
+            format!(
+                "screw tool: no finger grasp puts {} in place; they wait head up in their trays for the screw tool",
+                tooled.join(", ")
+            )
+        });
         self.replay = Replay::new(world.body_names(asm), self.options.frame_rate);
         self.world = Some(world);
         self.monitor = Some(Monitor::new(self.arms_in_cell(0.0)));
         self.skill = 0;
         self.outcomes.clear();
         self.findings = self.crowded.clone();
+        self.findings.extend(tool_finding);
         let reach = self.reassigned.iter().map(|r| format!("arm by reach: {r}"));
         self.findings.extend(reach);
         self.grasps = 0;

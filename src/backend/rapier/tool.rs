@@ -245,9 +245,57 @@ impl RapierBackend<'_> {
                 self.arms[arm].name
             )));
         }
-        self.closed_on = Some([true, true]);
+        // The pads hold the tool, not the screw.
+        self.closed_on = None;
         self.world()?.stand_in_tray(k, false);
         self.world()?.hold(arm, k);
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::Vector3;
+
+    use super::super::test_support::with_backend;
+
+    #[test]
+    fn a_screws_tool_grasps_put_the_tip_on_its_head_along_its_axis() {
+        let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../shared/data/o2ac/wrs_assembly_2020/frames_to_mate.csv");
+        if std::env::var_os("FLEXASM_O2AC_DIR").is_none() && !data.is_file() {
+            eprintln!("skipped: no o2ac data at {}", data.display());
+            return;
+        }
+        with_backend("fixtures/o2ac/wrs2020.yaml", |b, part| {
+            let k = part("m4_screw:1");
+            assert!(b.is_screw(k) && !b.is_screw(part("panel_motor:1")));
+            let grasps = b.tool_candidates(k);
+            assert_eq!(grasps.len(), super::TOOL_TURNS);
+            let r = b.relation_of(|r| r.child == k).unwrap();
+            let rel = &b.analysis.relations[r];
+            let into = rel.transform.rotation.inverse() * rel.insertion_axis.into_inner();
+            let bbox = b.analysis.parts[k].bbox_about_com.unwrap();
+            for g in &grasps {
+                // The gripper comes along the insertion (the grasp's −Z), from beyond the head.
+                let approach = g.rotation * -Vector3::z();
+                assert!((approach - into).norm() < 1e-9, "{approach}");
+                // The pads' tips the tool's reach beyond the head's face, on the axis.
+                let tcp = g.translation.vector;
+                let head = (bbox.min.coords.dot(&into)).min(bbox.max.coords.dot(&into));
+                let out = -(tcp.dot(&into) - head);
+                assert!((out - b.options.tool.reach).abs() < 1e-9, "{out}");
+            }
+            // Turned about the axis, so the wrist can choose.
+            let x0 = grasps[0].rotation * Vector3::x();
+            let x1 = grasps[1].rotation * Vector3::x();
+            assert!(x0.angle(&x1) > 0.5);
+            // The fingers' grasps are not the tool's, nor another part's with the tool assumed.
+            assert_ne!(b.grasp_candidates(k), grasps);
+            let other = part("m4_screw:2");
+            let assumed = b.with_tool(0, k, |b| (b.grasp_candidates(k), b.grasp_candidates(other)));
+            assert_eq!(assumed.0, grasps);
+            assert_eq!(assumed.1, b.grasp_candidates(other));
+        });
     }
 }
