@@ -58,7 +58,9 @@ impl RapierBackend<'_> {
             );
             let index = world.add_arm(&name, base, home);
             world.add_gripper(index, self.options.gripper);
-            world.add_tool(index, self.options.tool, &self.tool_holder(index));
+            if let Some(top) = self.tool_holder(index) {
+                world.add_tool(index, self.options.tool, &top);
+            }
         }
         self.links.clear();
         self.inserted.clear();
@@ -165,10 +167,10 @@ impl RapierBackend<'_> {
         }];
         // The screw tools' holder blocks (the tools in them are [`Self::collision_scene`]'s).
         let [edge, height] = self.options.tool.holder;
-        for i in 0..self.arms.len() {
+        for (i, top) in (0..self.arms.len()).filter_map(|i| Some((i, self.tool_holder(i)?))) {
             obstacles.push(Obstacle {
                 label: format!("{} screw tool holder", self.arms[i].name),
-                pose: self.tool_holder(i) * Translation3::new(0.0, 0.0, -height / 2.0),
+                pose: top * Translation3::new(0.0, 0.0, -height / 2.0),
                 shape: SharedShape::cuboid(
                     (edge / 2.0) as f32,
                     (edge / 2.0) as f32,

@@ -109,7 +109,7 @@ impl RapierBackend<'_> {
         let (mut why, mut holds) = (None, false);
         let mut puts = false;
         // With the fingers, then (a screw) with the screw tool.
-        let screw = self.is_screw(k);
+        let screw = self.tool_for(arm, k);
         for tool in [false, true].into_iter().filter(|&t| !t || screw) {
             let judge = |b: &Self| {
                 let (mut puts, mut holds, mut why) = (false, false, None);
@@ -255,7 +255,7 @@ impl RapierBackend<'_> {
                 self.in_place = before;
             }
             let mut turn = self.kitting_turn(arm, k);
-            if turn.is_none() && self.is_screw(k) {
+            if turn.is_none() && self.tool_for(arm, k) {
                 // No finger grasp puts the screw in: the screw tool, if it does, the screw
                 // standing head up in its tray.
                 turn = self.with_tool(arm, k, |b| b.kitting_turn(arm, k));

@@ -128,7 +128,7 @@ impl RapierBackend<'_> {
                 .any(|g| b.fits_alone(other, part, &frames.with_grasp(g)))
         };
         // A screw also with the screw tool, as the kitting scene may choose it.
-        let room = fits(self) || (self.is_screw(part) && self.with_tool(other, part, fits));
+        let room = fits(self) || (self.tool_for(other, part) && self.with_tool(other, part, fits));
         self.hypothesis.posture.set(None);
         room
     }

@@ -171,7 +171,9 @@ impl RapierBackend<'_> {
         let mut obstacles = self.cell_obstacles();
         // The screw tools standing in their holders.
         for i in (0..self.arms.len()).filter(|&i| !self.holds_tool(i)) {
-            let parked = self.tool_holder(i);
+            let Some(parked) = self.tool_holder(i) else {
+                continue;
+            };
             for (at, shape) in self.options.tool.shapes() {
                 obstacles.push(Obstacle {
                     label: self.tool_label(i),

@@ -96,8 +96,7 @@ impl RapierBackend<'_> {
         frames: &PartFrames,
     ) -> Result<(), Failure> {
         let name = self.asm.parts[k].name.clone();
-        let approach = poses::grasp_approach(pose, frames, MARGIN)
-            .map_err(|e| Failure::Unreachable(format!("{name}: {e}")))?;
+        let approach = self.grasp_approach_of(k, pose, frames)?;
         let tcp = self.options.gripper.tcp;
         let stroke = self.options.gripper.stroke;
         let open = super::grasps::open_width(self, frames);
@@ -135,6 +134,18 @@ impl RapierBackend<'_> {
         self.closed_on = Some(self.world()?.pad_contacts(arm, k));
         self.world()?.hold(arm, k);
         Ok(())
+    }
+
+    /// The pre-contact pose and straight approach for taking part `k` lying at `pose` with
+    /// `frames` (Eq. 7.4–7.8), or why there is none.
+    pub(super) fn grasp_approach_of(
+        &self,
+        k: usize,
+        pose: &Isometry3<f64>,
+        frames: &PartFrames,
+    ) -> Result<poses::Approach, Failure> {
+        poses::grasp_approach(pose, frames, MARGIN)
+            .map_err(|e| Failure::Unreachable(format!("{}: {e}", self.asm.parts[k].name)))
     }
 
     /// After the pads closed on `k` (lying at `pose`): eases the grip and lifts the part to

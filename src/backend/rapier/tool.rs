@@ -95,17 +95,19 @@ impl RapierBackend<'_> {
     }
 
     /// Where arm `arm`'s screw tool stands (world): on its holder block, whose top centre
-    /// this is, behind the arm's side of the build point ([`Workcell::tool_holders`]).
+    /// this is, behind the arm's side of the build point ([`Workcell::tool_holders`]). `None`
+    /// where the cell gives the arm no holder: it has no screw tool.
     ///
     /// [`Workcell::tool_holders`]: crate::backend::workcell::Workcell::tool_holders
-    pub(super) fn tool_holder(&self, arm: usize) -> Isometry3<f64> {
-        let (x, y) = self
-            .cell
-            .tool_holders
-            .get(arm)
-            .copied()
-            .unwrap_or((0.0, 0.35));
-        Isometry3::translation(x, y, self.options.tool.holder[1])
+    pub(super) fn tool_holder(&self, arm: usize) -> Option<Isometry3<f64>> {
+        let &(x, y) = self.cell.tool_holders.get(arm)?;
+        Some(Isometry3::translation(x, y, self.options.tool.holder[1]))
+    }
+
+    /// Whether arm `arm` can drive screw `k` with a screw tool: `k` is a screw and the arm has
+    /// a tool.
+    pub(super) fn tool_for(&self, arm: usize, k: usize) -> bool {
+        self.tool_holder(arm).is_some() && self.is_screw(k)
     }
 
     /// The planner's name for arm `arm`'s screw tool standing in its holder.
@@ -223,8 +225,7 @@ impl RapierBackend<'_> {
         frames: &PartFrames,
     ) -> Result<(), Failure> {
         let name = self.asm.parts[k].name.clone();
-        let approach = poses::grasp_approach(pose, frames, super::skills::MARGIN)
-            .map_err(|e| Failure::Unreachable(format!("{name}: {e}")))?;
+        let approach = self.grasp_approach_of(k, pose, frames)?;
         let tcp = self.options.gripper.tcp;
         self.move_to(arm, &poses::flange_target(&approach.distant, tcp))?;
         let exact = poses::flange_target(&approach.exact, tcp);
