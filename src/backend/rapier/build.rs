@@ -63,6 +63,7 @@ impl RapierBackend<'_> {
             }
         }
         self.links.clear();
+        self.refused.clear();
         self.inserted.clear();
         self.loosened.clear();
         self.placed_in.clear();

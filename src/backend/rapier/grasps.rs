@@ -376,6 +376,14 @@ impl RapierBackend<'_> {
         let tcp = self.options.gripper.tcp;
         let final_pose = self.insertion_goal(k);
         let mut all = self.grasp_candidates(k);
+        // Not one that did not hold it as chosen before.
+        if let Some(refused) = self.refused.get(&k) {
+            let same = |r: &Isometry3<f64>, g: &Isometry3<f64>| {
+                let (dp, da) = crate::kinematics::pose_error(r, g);
+                dp < 1e-6 && da < 1e-6
+            };
+            all.retain(|g| !refused.iter().any(|r| same(r, g)));
+        }
         let tried = all.len();
         if all.is_empty() {
             return Err(Failure::Unreachable(self.no_grasp_why(k)));

@@ -166,6 +166,9 @@ pub struct RapierBackend<'a> {
     push_planned: BTreeSet<usize>,
     /// Screws taken with the screw tool ([`tool`]), chosen with the kitting scene.
     tooled: BTreeSet<usize>,
+    /// Per part, grasps (about its centre of mass) that did not hold it as chosen when the pads
+    /// closed ([`take`]): not tried again.
+    refused: HashMap<usize, Vec<Isometry3<f64>>>,
     /// The insertion begun last and not finished (child, parent): a part put back after its
     /// insertion failed part-way comes out the way it was going in.
     inserting: Option<(usize, usize)>,
@@ -231,6 +234,7 @@ impl<'a> RapierBackend<'a> {
             pushed: None,
             push_planned: BTreeSet::new(),
             tooled: BTreeSet::new(),
+            refused: HashMap::new(),
             inserting: None,
             picked: HashMap::new(),
             sequence,

@@ -17,6 +17,9 @@ const SLIP: f64 = 1e-2;
 /// How far a grasped part is lifted out of its tray (after the first centimetre), metres:
 /// clear of its neighbours' boxes with the planner's margin even if it sits tilted in the hand.
 pub(super) const LIFT: f64 = 0.09;
+/// How far a part may sit from the grasp chosen for it once the pads closed (metres, radians)
+/// and be taken as chosen, without its fit at its place judged again.
+const AS_CHOSEN: (f64, f64) = (5e-3, 0.0873);
 
 impl RapierBackend<'_> {
     /// Grasp: open, go to the pre-contact pose, approach, close until both pads touch, hold;
@@ -71,6 +74,7 @@ impl RapierBackend<'_> {
             frames = frames.with_grasp(frames.grasp_about_com * Translation3::new(dx, dy, 0.0));
         }
         self.close_on(arm, k, &pose, &frames)?;
+        self.held_as_chosen(arm, k, &pose, &frames)?;
         let held = self.take_up(arm, k, pose);
         if let Err(f) = &held {
             // A failed Grasp holds nothing (the dispatcher may leave the part out): a part
@@ -134,6 +138,50 @@ impl RapierBackend<'_> {
         self.closed_on = Some(self.world()?.pad_contacts(arm, k));
         self.world()?.hold(arm, k);
         Ok(())
+    }
+
+    /// Whether the pads, closed on part `k` (lying at `pose`) with `frames`, hold it as the
+    /// grasp was chosen for, within [`AS_CHOSEN`], or at least so that it still fits at its
+    /// place; else it is let go of where it is, the grasp refused for it from now on, and the
+    /// Grasp fails as a slip (the dispatcher has it taken again, with another grasp). The WRS
+    /// bearing panel, taken by the 5 mm edges of its plate, tipped 56° as the pads closed, and its
+    /// hand met the base on the way in.
+    fn held_as_chosen(
+        &mut self,
+        arm: usize,
+        k: usize,
+        pose: &Isometry3<f64>,
+        frames: &PartFrames,
+    ) -> Result<(), Failure> {
+        let Some(seen) = self.world()?.pose(k) else {
+            return Ok(());
+        };
+        let tcp = self.options.gripper.tcp;
+        let hand = poses::end_effector_of(&self.flange_measured(arm), tcp);
+        let actual = frames.com_pose(&seen).inverse() * hand * poses::fixed_rotation().inverse();
+        let (dp, da) = pose_error(&actual, &frames.grasp_about_com);
+        if (dp <= AS_CHOSEN.0 && da <= AS_CHOSEN.1)
+            || self.in_place(k)
+            || self.fits_alone(arm, k, &frames.with_grasp(actual))
+        {
+            return Ok(());
+        }
+        self.refused
+            .entry(k)
+            .or_default()
+            .push(frames.grasp_about_com);
+        self.world()?.let_go(arm);
+        let stroke = self.options.gripper.stroke;
+        self.world()?.set_opening(arm, stroke);
+        self.settle(0.3)?;
+        let approach = self.grasp_approach_of(k, pose, frames)?;
+        self.move_straight(arm, &poses::flange_target(&approach.distant, tcp), SLOW)?;
+        Err(Failure::Slip(format!(
+            "{} turned {:.0}° and moved {:.0} mm in the hand as the pads closed on it, held so that it no longer fits at its place: let go, to be taken with another grasp",
+            self.asm.parts[k].name,
+            da.to_degrees(),
+            dp * 1e3
+        )))
     }
 
     /// The pre-contact pose and straight approach for taking part `k` lying at `pose` with
