@@ -144,8 +144,8 @@ impl RapierBackend<'_> {
     /// grasp was chosen for, within [`AS_CHOSEN`], or at least so that it still fits at its
     /// place; else it is let go of where it is, the grasp refused for it from now on, and the
     /// Grasp fails as a slip (the dispatcher has it taken again, with another grasp). The WRS
-    /// bearing panel, taken by the 5 mm edges of its plate, tipped 56° as the pads closed, and its
-    /// hand met the base on the way in.
+    /// bearing panel, taken by an o2ac grasp whose pads close across its plate's length, tipped
+    /// 56° as they closed, and its hand, so holding it, met the base on the way in.
     fn held_as_chosen(
         &mut self,
         arm: usize,
