@@ -9,6 +9,14 @@ pub fn with_backend<T>(
     fixture: &str,
     then: impl FnOnce(&RapierBackend<'_>, &dyn Fn(&str) -> usize) -> T,
 ) -> T {
+    with_backend_mut(fixture, |b, part| then(b, part))
+}
+
+/// [`with_backend`], the backend mutable (to build its cell and drive it).
+pub fn with_backend_mut<T>(
+    fixture: &str,
+    then: impl FnOnce(&mut RapierBackend<'_>, &dyn Fn(&str) -> usize) -> T,
+) -> T {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(fixture);
     let loaded = crate::import::load_document(&path).unwrap();
     let kb = crate::KnowledgeBase::new().unwrap();
@@ -18,8 +26,8 @@ pub fn with_backend<T>(
     let cell = crate::interpret::Cell::with_arms(2);
     let seq = crate::interpret::interpret(&kb, &g, &cell).unwrap();
     let options = RapierOptions::default();
-    let b = RapierBackend::for_sequence(&loaded.assembly, &loaded.analysis, &seq, options);
+    let mut b = RapierBackend::for_sequence(&loaded.assembly, &loaded.analysis, &seq, options);
     let asm: &Assembly = &loaded.assembly;
     let part = |n: &str| (asm.parts.iter().position(|p| p.name == n)).unwrap();
-    then(&b, &part)
+    then(&mut b, &part)
 }

@@ -172,7 +172,10 @@ impl RapierBackend<'_> {
     ) -> Result<(Isometry3<f64>, Isometry3<f64>), Failure> {
         let tool = self.options.tool;
         let in_flange = tool.in_flange(self.options.gripper.tcp);
+        // Around the handle the tool standing there is the hand's to take, and the tip of one
+        // held rests on the holder's block.
         let label = self.tool_label(arm);
+        let holder = format!("{label} holder");
         let open = Some(tool.grip_width() + 2.0 * super::skills::GRASP_CLEARANCE);
         let mut first_why = None;
         for i in 0..TOOL_TURNS {
@@ -182,9 +185,9 @@ impl RapierBackend<'_> {
             );
             let at = parked * turn * in_flange.inverse();
             let over = Translation3::new(0.0, 0.0, HOLDER_CLEARANCE) * at;
-            let free = self
-                .ik_free_opening(arm, &over, &[], open)
-                .and_then(|_| self.ik_free_opening(arm, &at, &[label.as_str()], open));
+            let free = self.ik_free_opening(arm, &over, &[], open).and_then(|_| {
+                self.ik_free_opening(arm, &at, &[label.as_str(), holder.as_str()], open)
+            });
             match free {
                 Ok(_) => return Ok((over, at)),
                 Err(e) => {
@@ -258,7 +261,47 @@ impl RapierBackend<'_> {
 mod tests {
     use nalgebra::Vector3;
 
-    use super::super::test_support::with_backend;
+    use super::super::test_support::{with_backend, with_backend_mut};
+    use crate::backend::Scene;
+
+    #[test]
+    fn each_arm_takes_its_screw_tool_from_its_holder_and_puts_it_back() {
+        with_backend_mut("fixtures/thesis/switch.json", |b, _| {
+            let scene = Scene {
+                arms: b.arms.iter().map(|a| a.name.clone()).collect(),
+                parts: Vec::new(),
+                placed: Default::default(),
+                attached: Default::default(),
+            };
+            b.build(&scene).unwrap();
+            let tcp = b.options.gripper.tcp;
+            for arm in 0..b.arms.len() {
+                let parked = b.world.as_ref().unwrap().tool_parked_pose(arm).unwrap();
+                b.fetch_tool(arm).unwrap();
+                assert!(b.holds_tool(arm));
+                // In the hand the tool's tip is its reach beyond the pads' tips, lifted out.
+                let tip = b.flange_measured(arm) * b.options.tool.in_flange(tcp);
+                let lifted = parked.inverse() * tip;
+                assert!(
+                    (lifted.translation.z - super::HOLDER_CLEARANCE).abs() < 3e-3,
+                    "{lifted}"
+                );
+                assert!(lifted.translation.vector.xy().norm() < 3e-3, "{lifted}");
+                // Pads stay on the handle, whatever is asked.
+                b.world.as_mut().unwrap().set_opening(arm, 0.15);
+                b.settle(0.3).unwrap();
+                let opening = b.world.as_ref().unwrap().opening(arm).unwrap();
+                assert!(
+                    (opening - b.options.tool.grip_width()).abs() < 2e-3,
+                    "{opening}"
+                );
+                b.park_tool(arm).unwrap();
+                assert!(!b.holds_tool(arm));
+                let opening = b.world.as_ref().unwrap().opening(arm).unwrap();
+                assert!(opening > b.options.tool.grip_width() + 0.01, "{opening}");
+            }
+        });
+    }
 
     #[test]
     fn a_screws_tool_grasps_put_the_tip_on_its_head_along_its_axis() {
