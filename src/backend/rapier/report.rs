@@ -183,3 +183,100 @@ impl ExecutionReport {
         serde_json::to_string_pretty(self).unwrap_or_default()
     }
 }
+
+impl super::RapierBackend<'_> {
+    /// Per part, its final pose error relative to the grounded part, and whether it is secured.
+    pub fn part_outcomes(&self) -> Vec<PartOutcome> {
+        let Some(w) = &self.world else {
+            return Vec::new();
+        };
+        let ground = self.asm.parts.iter().position(|p| p.grounded);
+        self.asm
+            .parts
+            .iter()
+            .enumerate()
+            .map(|(k, p)| {
+                let error = ground.and_then(|g| {
+                    let (pg, pk) = (w.pose(g)?, w.pose(k)?);
+                    let seen = pg.inverse() * pk;
+                    let want = self.asm.parts[g].pose.inverse() * p.pose;
+                    Some(crate::kinematics::pose_error(&seen, &want))
+                });
+                PartOutcome {
+                    name: p.name.clone(),
+                    position_error_mm: error.map(|e| e.0 * 1e3),
+                    angle_error_deg: error.map(|e| e.1.to_degrees()),
+                    secured: p.grounded || self.links.contains_key(&k),
+                    within_tolerance: error.is_some_and(|e| {
+                        e.0 <= self.options.tolerance.0 && e.1 <= self.options.tolerance.1
+                    }),
+                }
+            })
+            .collect()
+    }
+
+    /// The run's report after `dispatch` returned `run`, which took `wall` seconds.
+    pub fn report(&self, run: &crate::dispatch::Report, wall: f64) -> ExecutionReport {
+        let parts = self.part_outcomes();
+        let listed = |prefix: &str| -> Vec<String> {
+            (run.records.iter())
+                .filter(|r| r.outcome.starts_with(prefix))
+                .map(|r| format!("skill {} ({}): {}", r.index, r.kind.name(), r.outcome))
+                .collect()
+        };
+        let not_done = listed(crate::dispatch::NOT_DONE);
+        let sim = self.sim_time();
+        let collisions = (self.monitor.as_ref())
+            .map(|m| m.report(crate::backend::physics::DT))
+            .unwrap_or_default();
+        ExecutionReport {
+            format: "flexasm-execution/1",
+            assembly: self.asm.name.clone(),
+            backend: crate::backend::ExecutionBackend::name(self).to_string(),
+            seed: self.options.seed,
+            faults: Faults {
+                part_noise_mm: self.options.part_noise * 1e3,
+                grasp_noise_mm: self.options.grasp_noise * 1e3,
+                forced_slip: self.options.forced_slip,
+            },
+            complete: run.stop.is_none() && run.left_out.is_empty(),
+            stop: run.stop.as_ref().map(|s| s.to_string()),
+            assembled: parts.iter().all(|p| p.within_tolerance) && collisions.is_empty(),
+            sim_seconds: sim,
+            wall_seconds: wall,
+            setup_seconds: self.setup_seconds,
+            real_time_factor: if wall > 0.0 { sim / wall } else { 0.0 },
+            stepping_real_time_factor: if wall > self.setup_seconds {
+                sim / (wall - self.setup_seconds)
+            } else {
+                0.0
+            },
+            // Every slip record was retried, except one the run stopped on.
+            retries: run
+                .records
+                .iter()
+                .filter(|r| r.outcome.starts_with("slip"))
+                .count()
+                .saturating_sub(usize::from(
+                    run.stop
+                        .as_ref()
+                        .is_some_and(|s| s.reason.contains("failed: slip")),
+                )),
+            skipped: listed("skipped"),
+            not_done,
+            left_out: (run.left_out.iter())
+                .map(|l| format!("{} at skill {}: {}", l.part, l.at, l.why))
+                .collect(),
+            skills: self.outcomes.clone(),
+            parts_within_tolerance: parts.iter().filter(|p| p.within_tolerance).count(),
+            parts,
+            findings: (self.findings.iter().cloned())
+                .chain(
+                    (self.monitor.as_ref())
+                        .map_or_else(Vec::new, |m| m.limit_findings(crate::backend::physics::DT)),
+                )
+                .collect(),
+            collisions,
+        }
+    }
+}
