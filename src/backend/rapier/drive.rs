@@ -46,6 +46,22 @@ impl RapierBackend<'_> {
         Ok(())
     }
 
+    /// Lets the cell settle 50 ms at a time, at most `times` times, until `done` holds for it
+    /// (pads closing on a part, a tool's tip coming onto a head); whether it did.
+    pub(super) fn settle_until(
+        &mut self,
+        times: usize,
+        done: impl Fn(&crate::backend::physics::CellWorld) -> bool,
+    ) -> Result<bool, Failure> {
+        for _ in 0..times {
+            self.settle(0.05)?;
+            if done(self.world()?) {
+                return Ok(true);
+            }
+        }
+        Ok(false)
+    }
+
     /// One physics step; `moving` = (arm, q, qd) for the arm on a trajectory.
     fn step(&mut self, moving: Option<(usize, Joints, Joints)>) -> Result<(), Failure> {
         let commands: Vec<Joints> = self.arms.iter().map(|a| a.q).collect();

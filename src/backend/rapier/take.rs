@@ -116,15 +116,9 @@ impl RapierBackend<'_> {
         // Ranked with the pads before they close (re-ranked squeezed, a block was kicked out).
         self.loosen(k)?;
         self.world()?.set_opening(arm, 0.0);
-        let mut touching = [false; 2];
-        for _ in 0..20 {
-            self.settle(0.05)?;
-            touching = self.world()?.pad_contacts(arm, k);
-            if touching == [true, true] {
-                break;
-            }
-        }
-        if touching != [true, true] {
+        let both = self.settle_until(20, |w| w.pad_contacts(arm, k) == [true, true])?;
+        if !both {
+            let touching = self.world()?.pad_contacts(arm, k);
             self.world()?.set_opening(arm, stroke);
             // Not taken: a part in place, and what is on it, rank as they did.
             self.rank_in_place(k)?;

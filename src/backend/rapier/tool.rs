@@ -234,15 +234,7 @@ impl RapierBackend<'_> {
         let exact = poses::flange_target(&approach.exact, tcp);
         let pressed = exact * Translation3::new(0.0, 0.0, TIP_PRESS);
         self.move_straight(arm, &pressed, SLOW)?;
-        let mut touching = false;
-        for _ in 0..10 {
-            self.settle(0.05)?;
-            touching = self.world()?.tool_touches(arm, k);
-            if touching {
-                break;
-            }
-        }
-        if !touching {
+        if !self.settle_until(10, |w| w.tool_touches(arm, k))? {
             self.move_straight(arm, &poses::flange_target(&approach.distant, tcp), SLOW)?;
             return Err(Failure::Slip(format!(
                 "the {} screw tool's tip came down without touching {name}'s head",
