@@ -6,10 +6,13 @@ use std::path::{Path, PathBuf};
 use flexasm::import;
 use flexasm::KnowledgeBase;
 
-/// A copy of our own o2ac-format fixture with `frames_to_mate.csv` replaced.
+/// A copy of our own o2ac-format fixture with `frames_to_mate.csv` replaced, in a folder of
+/// its own: `name` must be unique across this file's tests, which run in parallel (two tests
+/// once both wrote `expr` and one read the other's peg metadata).
 fn board(name: &str, mating: &str) -> PathBuf {
     let src = Path::new("fixtures/o2ac/peg_board");
     let d = std::env::temp_dir().join(format!("flexasm-o2ac-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
     for sub in ["meshes", "object_metadata"] {
         std::fs::create_dir_all(d.join(sub)).unwrap();
         for e in std::fs::read_dir(src.join(sub)).unwrap() {
@@ -176,7 +179,7 @@ fn sidecar_problems_are_refused() {
 /// The board with `extra` appended to the peg's metadata.
 fn board_with_peg_metadata(name: &str, extra: &str) -> PathBuf {
     let d = board(
-        name,
+        &format!("peg-{name}"),
         &format!("{HEADER}part_01_hole_top, part_02_inserted, 0, 0, 0, 0, 0, 0, x\n"),
     );
     let peg = d.join("object_metadata/peg.yaml");
