@@ -24,12 +24,31 @@ pub struct CatalogPart {
     pub mesh: Option<String>,
     /// Named frames on the part, in the part frame.
     pub subframes: BTreeMap<String, Isometry3<f64>>,
-    /// Grasp points in file order.
+    /// Grasp points in file order, as our grasp frames (approach −Z, pads along X), not as
+    /// o2ac's tip-link poses: see [`tip_link_to_grasp`].
     pub grasps: Vec<(String, Isometry3<f64>)>,
     /// Placement of the mesh coordinates in the part frame.
     pub mesh_pose: Isometry3<f64>,
     /// The boxes and cylinders of `collision_primitives`, in the part frame (metres).
     pub primitives: Vec<ShapeDoc>,
+}
+
+/// Our grasp frame in o2ac's gripper tip link frame. An o2ac grasp point is where their
+/// gripper's tip link goes (o2ac_assembly_database README); that link is oriented like UR's
+/// `ee_link`: X points out of the hand (the approach) and the Robotiq fingers close along Y.
+/// Ours approaches along −Z with the pads opening along X (Sec. 5.1.1.1), so our X is their Y,
+/// our −Z their X, and our Y = Z × X their −Z. The origin is the same point: the closed pads'
+/// tips. (Read verbatim, panel_bearing's `default_grasp` came in horizontally along its flange
+/// and closed across the flange's height; so read, it comes down on the 5 mm flange and pinches
+/// it.)
+fn tip_link_to_grasp() -> UnitQuaternion<f64> {
+    // Rows; the columns are their Y, −Z, −X.
+    let m = nalgebra::Matrix3::new(
+        0.0, 0.0, -1.0, //
+        1.0, 0.0, 0.0, //
+        0.0, -1.0, 0.0,
+    );
+    UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(m))
 }
 
 #[derive(Deserialize)]
@@ -248,7 +267,7 @@ pub fn read_catalog(dir: &Path) -> Result<Vec<CatalogPart>> {
             .enumerate()
             .map(|(k, g)| {
                 let pose = pose_of(&g.pose_xyzrpy, &place("grasp_points", k), &mut problems);
-                (g.grasp_name.trim().to_string(), pose)
+                (g.grasp_name.trim().to_string(), pose * tip_link_to_grasp())
             })
             .collect();
         let mesh_pose = match meta.mesh_pose.first() {
@@ -285,4 +304,26 @@ pub fn read_catalog(dir: &Path) -> Result<Vec<CatalogPart>> {
         });
     }
     Ok(parts)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector3;
+
+    #[test]
+    fn an_o2ac_tip_link_pointing_down_is_our_grasp_from_above_with_the_pads_along_its_y() {
+        // o2ac's "gripper pointing down": pitch π/2 turns the tip link's X onto −Z.
+        let tip = UnitQuaternion::from_euler_angles(0.0, std::f64::consts::FRAC_PI_2, 0.0);
+        let ours = tip * tip_link_to_grasp();
+        let approach = ours * -Vector3::z();
+        assert!((approach - -Vector3::z()).norm() < 1e-12, "{approach}");
+        let pads = ours * Vector3::x();
+        assert!((pads - tip * Vector3::y()).norm() < 1e-12, "{pads}");
+        // A yaw about the approach turns the fingers with it.
+        let turned = UnitQuaternion::from_euler_angles(0.0, std::f64::consts::FRAC_PI_2, 0.3);
+        let ours = turned * tip_link_to_grasp();
+        assert!((ours * -Vector3::z() - -Vector3::z()).norm() < 1e-12);
+        assert!((ours * Vector3::x() - turned * Vector3::y()).norm() < 1e-12);
+    }
 }
