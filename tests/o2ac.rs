@@ -128,6 +128,14 @@ fn sidecar_problems_are_refused() {
         &write("field.yaml", "colour: red\n"),
         &["unknown field `colour`"],
     );
+    refused(
+        &write("up.yaml", "up: [0, 0, 0]\n"),
+        &["up", "is no direction"],
+    );
+    refused(
+        &write("up_expr.yaml", "up: [0, \"1/\", 0]\n"),
+        &["up[1]", "write a number or an expression"],
+    );
     std::env::remove_var("FLEXASM_O2AC_DIR");
     let f = d.join("missing.yaml");
     std::fs::write(
@@ -263,4 +271,35 @@ fn malformed_collision_primitives_are_refused() {
     for (name, extra, expect) in cases {
         refused(&board_with_peg_metadata(name, extra), &expect);
     }
+}
+
+#[test]
+fn a_sidecar_up_turns_the_assembly_so_that_direction_points_up() {
+    let d = board(
+        "up",
+        &format!("{HEADER}part_01_hole_top, part_02_inserted, 0, 0, 0, 0, 0, 0, x\n"),
+    );
+    let pose_of = |file: &Path, name: &str| {
+        let loaded = import::load_document(file).unwrap();
+        let p = loaded.assembly.parts.iter().find(|p| p.name == name);
+        p.unwrap().pose
+    };
+    let side = |name: &str, up: &str| {
+        let f = d.join(name);
+        let text = format!(
+            "flexasm: o2ac-sidecar/1\no2ac_database: ..\no2ac_assembly: {}\nname: s\n{up}",
+            d.file_name().unwrap().to_string_lossy()
+        );
+        std::fs::write(&f, text).unwrap();
+        f
+    };
+    let plain = side("plain.yaml", "");
+    let turned = side("turned.yaml", "up: [0, 1, 0]\n");
+    let y_up = pose_of(&turned, "plate:1").rotation * nalgebra::Vector3::y();
+    assert!((y_up - nalgebra::Vector3::z()).norm() < 1e-12, "{y_up}");
+    // The parts keep their places relative to each other.
+    let relative = |f: &Path| pose_of(f, "plate:1").inverse() * pose_of(f, "peg:1");
+    let (a, b) = (relative(&plain), relative(&turned));
+    assert!((a.translation.vector - b.translation.vector).norm() < 1e-12);
+    assert!(a.rotation.angle_to(&b.rotation) < 1e-12);
 }

@@ -6,6 +6,7 @@
 //! matrix. Nothing here touches the store.
 
 mod contacts;
+mod footprint;
 mod mass;
 mod mesh;
 mod proximity;
@@ -17,6 +18,7 @@ use nalgebra::{Isometry3, Matrix3, Point3, Unit, Vector3};
 
 use crate::model::{Aabb, Assembly, ContactMethod, Shape};
 pub use contacts::{contacts_bbox, world_aabb};
+pub use footprint::steadiness;
 pub use mass::{mass_properties, MassProperties};
 pub use mesh::{load_mesh, Mesh, MeshError, MAX_DEFECT_SHARE};
 pub use proximity::{collider, contacts_exact, to_pose, to_vector, Collider, PARRY_SCALE};

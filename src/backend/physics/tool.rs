@@ -22,7 +22,9 @@ pub struct ToolSpec {
     pub shaft_radius: f64,
     /// Radius of the handle the pads close on.
     pub handle_radius: f64,
-    /// Length of the handle, behind the pads' tips: as long as the pads.
+    /// Length of the handle, behind the pads' tips: 2 mm short of the pads, so that the palm
+    /// does not press on its end as the hand comes down around it (flush with the palm, the
+    /// monitor saw the hand collide with the tool in its holder for a second at every fetch).
     pub handle_length: f64,
     /// Edge of the square holder block the tool stands in, and its height.
     pub holder: [f64; 2],
@@ -34,7 +36,7 @@ impl Default for ToolSpec {
             reach: 0.09,
             shaft_radius: 0.003,
             handle_radius: 0.01,
-            handle_length: 0.03,
+            handle_length: 0.028,
             holder: [0.04, 0.04],
         }
     }
@@ -74,14 +76,17 @@ impl ToolSpec {
     }
 }
 
+/// How far above its holder block the tip of a tool standing there is, metres.
+const TIP_CLEARANCE: f64 = 0.001;
+
 /// One arm's screw tool in the cell.
 pub struct ToolBodies {
     /// The spec it was built with.
     pub spec: ToolSpec,
     /// The fixed body of its holder (the tool's colliders hang on it while it stands there).
     pub(super) holder: RigidBodyHandle,
-    /// Where the tool frame is while it stands in the holder (world): the holder's top centre,
-    /// the tip on it.
+    /// Where the tool frame is while it stands in the holder (world): over the holder's top
+    /// centre, the tip [`TIP_CLEARANCE`] above it.
     parked: Isometry3<f64>,
     /// The tool's colliders (shaft, handle).
     colliders: Vec<ColliderHandle>,
@@ -96,18 +101,22 @@ impl CellWorld {
         let w = &mut self.world;
         let [edge, height] = spec.holder;
         let block_centre = top * Isometry3::translation(0.0, 0.0, -height / 2.0);
+        // The tool stands in a bore of the block (not modelled), its tip just clear of the
+        // block: resting on it, the tip taken out or put back touched the block, and the
+        // monitor saw the hand's tool collide with the cell.
+        let stand = top * Isometry3::translation(0.0, 0.0, TIP_CLEARANCE);
         let holder = w
             .bodies
-            .insert(RigidBodyBuilder::fixed().pose(to_pose(top)));
+            .insert(RigidBodyBuilder::fixed().pose(to_pose(&stand)));
         let block = ColliderBuilder::cuboid(
             (edge / 2.0) as f32,
             (edge / 2.0) as f32,
             (height / 2.0) as f32,
         )
-        .position(to_pose(&(top.inverse() * block_centre)))
+        .position(to_pose(&(stand.inverse() * block_centre)))
         .friction(0.8);
         w.colliders.insert_with_parent(block, holder, &mut w.bodies);
-        let parked = *top;
+        let parked = stand;
         let colliders = (spec.shapes().into_iter())
             .map(|(at, shape)| {
                 let c = ColliderBuilder::new(shape)

@@ -88,6 +88,10 @@ pub(super) fn from_above(pose: &Isometry3<f64>, g: &Isometry3<f64>) -> bool {
     approach.dot(&-Vector3::z()) >= 0.5
 }
 
+/// How far above the table the pads' tips must end for a grasp from straight above to leave
+/// the table out of its collision check, metres.
+const TIPS_OVER_TABLE: f64 = 0.0005;
+
 impl RapierBackend<'_> {
     /// Whether arm `arm` holding `k` with `f` reaches the final pose (gripper closed on the part,
     /// clear of everything but the part) and the insertion's pre-contact pose. (Whether it also
@@ -329,8 +333,11 @@ impl RapierBackend<'_> {
     /// approach between them is the grasp's own sweep; open pads must not land on the part's
     /// neighbours in the tray). Coming straight down, the pads end at the grasp point, above
     /// the table, so the table is left out there (a thin part's grasp point is within the
-    /// planner's margin of it); tilted, their lower edges reach below it (a screw dropped on
-    /// its side, taken at a slant, had the pads dig into the table and kick the arm).
+    /// planner's margin of it) if that point is at least [`TIPS_OVER_TABLE`] above it (an o2ac
+    /// grasp of the WRS idler spacer has the fingertips at its far end face, which stands on
+    /// the table: the pads ground on it and the hand pressed on the table); tilted, their lower
+    /// edges reach below it (a screw dropped on its side, taken at a slant, had the pads dig
+    /// into the table and kick the arm).
     pub(super) fn reaches_at(
         &self,
         arm: usize,
@@ -344,7 +351,8 @@ impl RapierBackend<'_> {
             let distant = poses::flange_target(&a.distant, tcp);
             let exact = poses::flange_target(&a.exact, tcp);
             let down = (exact.rotation * Vector3::z()).dot(&-Vector3::z());
-            let ignored: &[&str] = if down > 10f64.to_radians().cos() {
+            let tips_clear = a.exact.translation.vector.z >= TIPS_OVER_TABLE;
+            let ignored: &[&str] = if down > 10f64.to_radians().cos() && tips_clear {
                 &[p.name.as_str(), "table"]
             } else {
                 &[p.name.as_str()]

@@ -128,15 +128,30 @@ impl RapierBackend<'_> {
             };
             let shift = seen.translation.vector - target.translation.vector;
             let (off, turned) = crate::kinematics::pose_error(&seen, &target);
+            if super::tracing() {
+                let pads = self.world()?.pad_contacts(arm, k);
+                eprintln!(
+                    "settle on release of {}: {:.2} mm, {:.2}° off its place, pads touching {pads:?}",
+                    self.asm.parts[k].name,
+                    off * 1e3,
+                    turned.to_degrees()
+                );
+            }
             if off > super::drive::JAMMED.0 || turned > super::drive::JAMMED.1 {
                 // Falling, not shifting (a panel on an upright plate before its screws):
                 // no small correction holds it; the release goes on and reports it.
                 return Ok(());
             }
-            if shift.norm() <= self.options.tolerance.0 / 2.0
-                || self.world()?.pad_contacts(arm, k) != [true, true]
-            {
+            if shift.norm() <= self.options.tolerance.0 / 2.0 {
                 return Ok(());
+            }
+            // Shifted off one eased pad (the WRS motor panel, put 1.1 mm aside to spring back
+            // and staying there): the pads close on it again first.
+            if self.world()?.pad_contacts(arm, k) != [true, true] {
+                self.world()?.set_opening(arm, 0.0);
+                if !self.settle_until(10, |w| w.pad_contacts(arm, k) == [true, true])? {
+                    return Ok(());
+                }
             }
             aim = Translation3::from(-shift) * aim;
             self.world()?.hold(arm, k);

@@ -150,12 +150,22 @@ pub(super) fn waits_in_tray(shape: Option<&Shape>, turn: &UnitQuaternion<f64>) -
 /// Whether a part turned by `turn` (world from part frame, the frame's orientation only) rests
 /// steadily on the table: a box on any face; a cylinder flat on an end face, or lying on its
 /// side if it is no disc (at least a diameter long: a disc stood on its rim rolls away, as the
-/// BDU's gear did off the table); a mesh as the document lays it out (not judged).
+/// BDU's gear did off the table); a mesh if it only falls over tilted by more than
+/// [`TIP_OVER`] ([`crate::analyze::steadiness`]: the WRS panels stood on their 5 mm edges do
+/// not, and one tipped as the pads closed on it).
 pub(super) fn rests_steadily(shape: Option<&Shape>, turn: &UnitQuaternion<f64>) -> bool {
+    if let Some(Shape::Mesh { mesh, .. }) = shape {
+        return crate::analyze::steadiness(mesh, turn).is_none_or(|s| s >= TIP_OVER.tan());
+    }
     cylinder_turned(shape, turn).is_none_or(|(radius, height, axis)| {
         axis >= UPRIGHT.cos() || (axis <= UPRIGHT.sin() && height >= 2.0 * radius)
     })
 }
+
+/// The least tilt at which a mesh set down in a tray may fall over, radians: the WRS bearing
+/// panel stood on its 5 mm end falls at 4.6° (and tipped 12° as the pads closed on it), on its
+/// foot at 7.6°; the peg board's peg at 18°.
+const TIP_OVER: f64 = 5.0 * std::f64::consts::PI / 180.0;
 
 /// How far from level or upright a cylinder may be and still count as lying or standing,
 /// radians.

@@ -154,6 +154,14 @@ impl RapierBackend<'_> {
         let hand = poses::end_effector_of(&self.flange_measured(arm), tcp);
         let actual = frames.com_pose(&seen).inverse() * hand * poses::fixed_rotation().inverse();
         let (dp, da) = pose_error(&actual, &frames.grasp_about_com);
+        if super::tracing() {
+            eprintln!(
+                "{} held {:.2} mm, {:.2}° off the chosen grasp",
+                self.asm.parts[k].name,
+                dp * 1e3,
+                da.to_degrees()
+            );
+        }
         if (dp <= AS_CHOSEN.0 && da <= AS_CHOSEN.1)
             || self.in_place(k)
             || self.fits_alone(arm, k, &frames.with_grasp(actual))

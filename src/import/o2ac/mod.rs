@@ -16,7 +16,7 @@ mod tree;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 
 use self::catalog::{read_catalog, xyzrpy, CatalogPart, Number};
 use self::emit::to_document;
@@ -350,7 +350,12 @@ fn build(dir: &Path, side: &Sidecar, source: &Path) -> Result<(Document, PathBuf
             });
         }
     }
-    let poses = solve_poses(&mut b, &matings, &at);
+    let mut poses = solve_poses(&mut b, &matings, &at);
+    if let Some(turn) = side.up.as_ref().and_then(|up| upright(up, &mut b.problems)) {
+        for p in poses.iter_mut().flatten() {
+            *p = turn * *p;
+        }
+    }
     let doc = to_document(&b, side, &matings, &poses);
     if !b.problems.is_empty() {
         return Err(Error::Document {
@@ -388,6 +393,30 @@ fn grouped(m: &Mating) -> bool {
         .as_deref()
         .and_then(|n| super::resolve::parse_relation_name(n).ok())
         .is_some_and(|n| n.group.is_some())
+}
+
+/// The turn that points the assembly frame's `up` (the sidecar's) along the cell's Z: every
+/// final pose is turned by it, so the grounded part and the document's Z-up world agree.
+fn upright(up: &[Number; 3], problems: &mut Vec<Problem>) -> Option<UnitQuaternion<f64>> {
+    let before = problems.len();
+    let v = Vector3::from(numbers(up, "up", problems));
+    if problems.len() > before {
+        return None;
+    }
+    if !(v.norm() > 1e-9 && v.iter().all(|x| x.is_finite())) {
+        problems.push(Problem::new(
+            "up",
+            format!("[{}, {}, {}] is no direction", v.x, v.y, v.z),
+            "write the assembly frame's axis that points up, e.g. `up: [0, 1, 0]`",
+        ));
+        return None;
+    }
+    Some(
+        UnitQuaternion::rotation_between(&v, &Vector3::z()).unwrap_or_else(|| {
+            // Straight down: half a turn about X.
+            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+        }),
+    )
 }
 
 /// Final poses from the tree: the root (a part that is never a child) at the origin, every

@@ -28,6 +28,10 @@ pub struct Sidecar {
     /// Title.
     #[serde(default)]
     pub label: Option<String>,
+    /// The direction of the o2ac assembly frame that points up in the cell (default `[0, 0,
+    /// 1]`): the WRS 2020 frame has its base plate in the X–Z plane, Y up.
+    #[serde(default)]
+    pub up: Option<[Number; 3]>,
     /// Density in kg/m³ for parts without a mass (default 1000).
     #[serde(default)]
     pub density: Option<f64>,
