@@ -167,7 +167,7 @@ fn flange_in_a_box_hits_the_box_unless_ignored() {
         SharedShape::cuboid(0.02, 0.04, 0.06),
     )];
     let hit = gripper.check(0, &HOME, &[], &[], &[]).unwrap_err();
-    assert_eq!(hit.what, "left tool and box");
+    assert_eq!(hit.what, "left hand and box");
     // A part held by an arm that does not exist is an error, not a panic.
     let stray = Held {
         arm: 5,

@@ -371,7 +371,15 @@ fn the_screw_tool_goes_into_the_hand_and_holds_a_part_on_its_tip_exactly() {
     let tool = ToolSpec::default();
     let top = Isometry3::translation(-0.3, 0.35, tool.holder[1]);
     w.add_tool(arm, tool, &top);
-    assert!(!w.tool_mounted(arm) && w.tool_parked_pose(arm) == Some(top));
+    // It stands right over the block, its tip just clear of it (flush, the hand taking it
+    // touched the block).
+    let over = top.inverse() * w.tool_parked_pose(arm).unwrap();
+    assert!(!w.tool_mounted(arm));
+    assert!(over.translation.vector.xy().norm() < 1e-12 && over.rotation.angle() < 1e-12);
+    assert!(
+        over.translation.z > 0.0 && over.translation.z <= 0.002,
+        "{over}"
+    );
     assert!(w.mount_tool(arm) && w.tool_mounted(arm) && !w.mount_tool(arm));
     // Held, the pads stay closed on the handle whatever opening is asked for.
     w.set_opening(arm, spec.stroke);

@@ -238,7 +238,9 @@ impl CollisionWorld {
     fn name(&self, owner: Owner, held: &[Held]) -> String {
         let arm = |a: usize| self.arms.get(a).map_or("?", |m| m.name.as_str());
         match owner {
-            Owner::Link(a, TOOL | PADS) => format!("{} tool", arm(a)),
+            // The palm, the pads and a screw tool in them: "hand" (it said "tool" before the
+            // screw tool came, which then read as the screwdriver).
+            Owner::Link(a, TOOL | PADS) => format!("{} hand", arm(a)),
             Owner::Link(a, l) => format!("{} link {l}", arm(a)),
             Owner::Held(a, h) => format!("{} {}", arm(a), held[h].label),
             Owner::Obstacle(o) => self.obstacles[o].label.clone(),
