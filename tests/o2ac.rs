@@ -25,6 +25,17 @@ fn board(name: &str, mating: &str) -> PathBuf {
     d
 }
 
+/// A sidecar `name` in the board copy `d`, naming it as its o2ac assembly, with `body` added.
+fn sidecar(d: &Path, name: &str, body: &str) -> PathBuf {
+    let f = d.join(name);
+    let text = format!(
+        "flexasm: o2ac-sidecar/1\no2ac_database: ..\no2ac_assembly: {}\nname: s\n{body}",
+        d.file_name().unwrap().to_string_lossy()
+    );
+    std::fs::write(&f, text).unwrap();
+    f
+}
+
 const HEADER: &str = "parent_frame, child_frame, roll, pitch, yaw, x, y, z, notes\n";
 
 fn refused(path: &Path, expect: &[&str]) {
@@ -100,42 +111,34 @@ fn sidecar_problems_are_refused() {
         "sidecar",
         &format!("{HEADER}part_01_hole_top, part_02_inserted, 0, 0, 0, 0, 0, 0, x\n"),
     );
-    let write = |name: &str, body: &str| {
-        let f = d.join(name);
-        let text = format!(
-            "flexasm: o2ac-sidecar/1\no2ac_database: ..\no2ac_assembly: {}\nname: s\n{body}",
-            d.file_name().unwrap().to_string_lossy()
-        );
-        std::fs::write(&f, text).unwrap();
-        f
-    };
-    refused(
-        &write(
+    let write = |name: &str, body: &str| sidecar(&d, name, body);
+    let cases: [(&str, &str, &[&str]); 6] = [
+        (
             "reason.yaml",
             "relations:\n  part_02_inserted: {xyz: [0.001, 0, 0]}\n",
+            &["relations.part_02_inserted.reason", "without saying why"],
         ),
-        &["relations.part_02_inserted.reason", "without saying why"],
-    );
-    refused(
-        &write("unknown.yaml", "parts:\n  - name: washer:1\n"),
-        &["parts[0].name", "no part `washer`"],
-    );
-    refused(
-        &write("key.yaml", "relations:\n  part_07_x: {type: rigid}\n"),
-        &["relations.part_07_x", "no mating"],
-    );
-    refused(
-        &write("field.yaml", "colour: red\n"),
-        &["unknown field `colour`"],
-    );
-    refused(
-        &write("up.yaml", "up: [0, 0, 0]\n"),
-        &["up", "is no direction"],
-    );
-    refused(
-        &write("up_expr.yaml", "up: [0, \"1/\", 0]\n"),
-        &["up[1]", "write a number or an expression"],
-    );
+        (
+            "unknown.yaml",
+            "parts:\n  - name: washer:1\n",
+            &["parts[0].name", "no part `washer`"],
+        ),
+        (
+            "key.yaml",
+            "relations:\n  part_07_x: {type: rigid}\n",
+            &["relations.part_07_x", "no mating"],
+        ),
+        ("field.yaml", "colour: red\n", &["unknown field `colour`"]),
+        ("up.yaml", "up: [0, 0, 0]\n", &["up", "is no direction"]),
+        (
+            "up_expr.yaml",
+            "up: [0, \"1/\", 0]\n",
+            &["up[1]", "write a number or an expression"],
+        ),
+    ];
+    for (name, body, expect) in cases {
+        refused(&write(name, body), expect);
+    }
     std::env::remove_var("FLEXASM_O2AC_DIR");
     let f = d.join("missing.yaml");
     std::fs::write(
@@ -284,17 +287,8 @@ fn a_sidecar_up_turns_the_assembly_so_that_direction_points_up() {
         let p = loaded.assembly.parts.iter().find(|p| p.name == name);
         p.unwrap().pose
     };
-    let side = |name: &str, up: &str| {
-        let f = d.join(name);
-        let text = format!(
-            "flexasm: o2ac-sidecar/1\no2ac_database: ..\no2ac_assembly: {}\nname: s\n{up}",
-            d.file_name().unwrap().to_string_lossy()
-        );
-        std::fs::write(&f, text).unwrap();
-        f
-    };
-    let plain = side("plain.yaml", "");
-    let turned = side("turned.yaml", "up: [0, 1, 0]\n");
+    let plain = sidecar(&d, "plain.yaml", "");
+    let turned = sidecar(&d, "turned.yaml", "up: [0, 1, 0]\n");
     let y_up = pose_of(&turned, "plate:1").rotation * nalgebra::Vector3::y();
     assert!((y_up - nalgebra::Vector3::z()).norm() < 1e-12, "{y_up}");
     // The parts keep their places relative to each other.
