@@ -62,6 +62,18 @@ impl RapierBackend<'_> {
         Ok(false)
     }
 
+    /// Closes arm `arm`'s pads on part `k`, letting the cell settle at most `times` × 50 ms
+    /// until both touch it; whether they do.
+    pub(super) fn close_pads_on(
+        &mut self,
+        arm: usize,
+        k: usize,
+        times: usize,
+    ) -> Result<bool, Failure> {
+        self.world()?.set_opening(arm, 0.0);
+        self.settle_until(times, |w| w.pad_contacts(arm, k) == [true, true])
+    }
+
     /// One physics step; `moving` = (arm, q, qd) for the arm on a trajectory.
     fn step(&mut self, moving: Option<(usize, Joints, Joints)>) -> Result<(), Failure> {
         let commands: Vec<Joints> = self.arms.iter().map(|a| a.q).collect();

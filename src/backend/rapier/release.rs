@@ -147,11 +147,10 @@ impl RapierBackend<'_> {
             }
             // Shifted off one eased pad (the WRS motor panel, put 1.1 mm aside to spring back
             // and staying there): the pads close on it again first.
-            if self.world()?.pad_contacts(arm, k) != [true, true] {
-                self.world()?.set_opening(arm, 0.0);
-                if !self.settle_until(10, |w| w.pad_contacts(arm, k) == [true, true])? {
-                    return Ok(());
-                }
+            if self.world()?.pad_contacts(arm, k) != [true, true]
+                && !self.close_pads_on(arm, k, 10)?
+            {
+                return Ok(());
             }
             aim = Translation3::from(-shift) * aim;
             self.world()?.hold(arm, k);

@@ -115,9 +115,7 @@ impl RapierBackend<'_> {
         self.move_straight(arm, &poses::flange_target(&approach.exact, tcp), SLOW)?;
         // Ranked with the pads before they close (re-ranked squeezed, a block was kicked out).
         self.loosen(k)?;
-        self.world()?.set_opening(arm, 0.0);
-        let both = self.settle_until(20, |w| w.pad_contacts(arm, k) == [true, true])?;
-        if !both {
+        if !self.close_pads_on(arm, k, 20)? {
             let touching = self.world()?.pad_contacts(arm, k);
             self.world()?.set_opening(arm, stroke);
             // Not taken: a part in place, and what is on it, rank as they did.

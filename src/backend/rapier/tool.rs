@@ -173,7 +173,7 @@ impl RapierBackend<'_> {
         let tool = self.options.tool;
         let in_flange = tool.in_flange(self.options.gripper.tcp);
         // Around the handle the tool standing there is the hand's to take, and the tip of one
-        // held rests on the holder's block.
+        // held comes down to just over the holder's block (ignored there all the same).
         let label = self.tool_label(arm);
         let holder = format!("{label} holder");
         let open = Some(tool.grip_width() + 2.0 * super::skills::GRASP_CLEARANCE);
