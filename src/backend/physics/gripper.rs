@@ -214,6 +214,16 @@ impl CellWorld {
         })
     }
 
+    /// Whether arm `arm`'s palm touches part `part` (active contacts).
+    pub fn palm_contact(&self, arm: usize, part: usize) -> bool {
+        let (Some(g), Some(collider)) = (&self.arms[arm].gripper, self.part_collider(part)) else {
+            return false;
+        };
+        self.world
+            .contact_pair(g.palm, collider)
+            .is_some_and(|c| c.has_any_active_contact())
+    }
+
     /// What `part` touches now (active contacts), named for a report of a part that is stuck:
     /// other parts by name, an arm's palm or pads, else the table or pedestal. Sorted, once.
     pub fn touching(&self, asm: &Assembly, part: usize) -> Vec<String> {

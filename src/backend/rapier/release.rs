@@ -45,8 +45,13 @@ impl RapierBackend<'_> {
         }
         self.open_gently(arm)?;
         // In place and out of the pads: ranked under its parent (`CellWorld::rest_on`), and
-        // what is on it under it again.
-        if let (Some(k), false) = (part, removal) {
+        // what is on it under it again — once the palm is off it: ranked above a palm still
+        // resting on it, the WRS bearing panel tipped 1.1° over at once and stayed so; the palm
+        // leaving first, it stood back upright.
+        let rank = part.filter(|_| !removal);
+        let palm_on =
+            rank.is_some_and(|k| (self.world.as_ref()).is_some_and(|w| w.palm_contact(arm, k)));
+        if let (Some(k), false) = (rank, palm_on) {
             self.rank_in_place(k)?;
         }
         self.settle(0.3)?;
@@ -83,6 +88,9 @@ impl RapierBackend<'_> {
             self.back_off_along(arm, &Vector3::z())?;
         } else {
             self.back_off(arm)?;
+        }
+        if let (Some(k), true) = (rank, palm_on) {
+            self.rank_in_place(k)?;
         }
         let home = self.arms[arm].home;
         self.move_joints(arm, &home)?;
