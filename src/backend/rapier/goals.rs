@@ -258,7 +258,7 @@ impl RapierBackend<'_> {
             return distance;
         };
         let moving: Vec<(bool, Isometry3<f64>, SharedShape)> = self
-            .group(k)
+            .moving_with(k)
             .into_iter()
             .filter_map(|j| {
                 let (l, s) = planner_shape(&self.asm.parts[j])?;
@@ -324,6 +324,20 @@ impl RapierBackend<'_> {
         (0..self.asm.parts.len())
             .filter(|&j| leads_to_k(j))
             .collect()
+    }
+
+    /// [`Self::group`] of the subassembly `k` belongs to: from the part it is linked onto
+    /// while that is not in place (held in the air: the perfume's straw, which the spring
+    /// pressed onto it carries into the bottle), else `k`'s own.
+    pub(super) fn moving_with(&self, k: usize) -> Vec<usize> {
+        let mut root = k;
+        for _ in 0..self.asm.parts.len() {
+            match self.links.get(&root) {
+                Some(&(p, _)) if !self.in_place(p) => root = p,
+                _ => break,
+            }
+        }
+        self.group(root)
     }
 
     /// [`Self::approach_distance`] with the parent at `parent_pose`.

@@ -156,7 +156,7 @@ impl RapierBackend<'_> {
     fn misfit(&self, arm: usize, k: usize, f: &PartFrames) -> Option<Misfit> {
         let tcp = self.options.gripper.tcp;
         // The part and what moves with it (a shaft in its motor goes through the plate too).
-        let names: Vec<&str> = (self.group(k).into_iter())
+        let names: Vec<&str> = (self.moving_with(k).into_iter())
             .map(|j| self.asm.parts[j].name.as_str())
             .collect();
         let flange =

@@ -378,9 +378,14 @@ impl RapierBackend<'_> {
         let axis = self.insertion_axis(k, onto);
         // A screw turns about the axis through its place.
         let point = Point3::from(target.translation.vector);
-        // A part moved now (loosened, delivered partly screwed, seated) leaves its old joint.
-        if let Some((_, joint)) = self.links.remove(&k) {
-            self.world()?.detach(joint);
+        // A part moved now (loosened, delivered partly screwed, seated) leaves its old joint —
+        // not one to another part in the air: that is a subassembly, carried along (the
+        // perfume's spring, pressed onto the straw held in the air, takes it into the bottle).
+        let carried = (self.links.get(&k)).is_some_and(|&(p, _)| p != onto && !self.in_place(p));
+        if !carried {
+            if let Some((_, joint)) = self.links.remove(&k) {
+                self.world()?.detach(joint);
+            }
         }
         self.inserting = Some((k, onto));
         let seen = self.world()?.pose(k).unwrap_or(target);
