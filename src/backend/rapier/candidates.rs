@@ -1,13 +1,14 @@
 //! Which grasps a part has, judged by the part alone: the document's grasp poses, those
 //! synthesised from its box or cylinder, and their symmetric images, kept where the pads get
-//! enough of the part to hold and the stroke closes on it. Whether an arm can use one, where the
-//! part lies and at its final pose, is [`super::grasps`]'s question.
+//! enough of the part to hold and the stroke closes on it; and, for a part standing on the
+//! table, those whose tips would end on the table raised off it. Whether an arm can use one,
+//! where the part lies and at its final pose, is [`super::grasps`]'s question.
 
 use std::f64::consts::PI;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
-use super::grasps::closed_width;
+use super::grasps::{closed_width, TIPS_OVER_TABLE};
 use super::synth::{
     box_grasps, end_grasps, pads_hold, side_grasps, stands_up, symmetries, BOX_EDGE, END_SHALLOW,
     MIN_HOLD, SHALLOW,
@@ -16,6 +17,10 @@ use super::RapierBackend;
 use crate::backend::physics::GripperSpec;
 use crate::kinematics::poses::{self, PartFrames};
 use crate::model::Shape;
+
+/// How far above the table a grasp whose tips would end below [`TIPS_OVER_TABLE`] is raised
+/// to, metres ([`RapierBackend::tips_raised`]).
+const TIPS_RAISED: f64 = 0.001;
 
 impl RapierBackend<'_> {
     /// Every grasp of part `k` (relative to its centre of mass): the preferred one first, the
@@ -110,6 +115,36 @@ impl RapierBackend<'_> {
         }
         given
     }
+
+    /// Grasp `g` of part `k` lying at `pose`, coming straight down with the pads' tips less
+    /// than [`TIPS_OVER_TABLE`] above the table, moved back along its approach to end
+    /// [`TIPS_RAISED`] above it, if the pads still hold enough of it ([`MIN_HOLD`]); `None`
+    /// for any other grasp.
+    pub(super) fn tips_raised(
+        &self,
+        k: usize,
+        pose: &Isometry3<f64>,
+        frames: &PartFrames,
+        g: &Isometry3<f64>,
+    ) -> Option<PartFrames> {
+        let down = (pose.rotation * g.rotation * -Vector3::z()).dot(&-Vector3::z());
+        let tips = poses::grasp_target(pose, &frames.with_grasp(*g))
+            .translation
+            .z;
+        if down <= 10f64.to_radians().cos() || tips >= TIPS_OVER_TABLE {
+            return None;
+        }
+        let raised = frames.with_grasp(g * Translation3::new(0.0, 0.0, TIPS_RAISED - tips));
+        let spec = &self.options.gripper;
+        let flange = poses::flange_target(
+            &poses::grasp_target(&Isometry3::identity(), &raised),
+            spec.tcp,
+        );
+        let shape = self.asm.parts[k].shape.as_ref();
+        pads_hold(shape, &flange, spec)
+            .is_none_or(|h| h >= MIN_HOLD - 1e-9)
+            .then_some(raised)
+    }
 }
 
 /// The grasps synthesised from a box or cylinder (part frame): a box from any face, also by
@@ -154,9 +189,13 @@ fn synthesised(shape: &Shape, spec: &GripperSpec) -> Vec<Isometry3<f64>> {
 
 #[cfg(test)]
 mod tests {
-    use nalgebra::{Translation3, Vector3};
+    use std::f64::consts::PI;
+
+    use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
     use super::super::test_support::with_backend;
+    use super::TIPS_RAISED;
+    use crate::kinematics::poses::{self, PartFrames};
 
     #[test]
     fn a_mesh_part_with_primitives_gets_their_grasps() {
@@ -202,6 +241,38 @@ mod tests {
             );
             // The hub beside it: across its 24 mm, and by its ends.
             assert!(!b.grasp_candidates(part("Splined Hub:1")).is_empty());
+        });
+    }
+
+    /// A grasp from straight above with its tips at the face a part stands on is raised to end
+    /// just above the table; one already clear of it, or from the side, is not; a washer too
+    /// thin to hold once raised has none.
+    #[test]
+    fn a_grasp_with_its_tips_on_the_table_is_raised_off_it() {
+        with_backend("fixtures/thesis/perfume.json", |b, part| {
+            let k = part("Spring:1");
+            let frames = PartFrames::new(&b.asm.parts[k], &b.analysis.parts[k]);
+            // The 15 mm spring standing on the table, its frame at its centre.
+            let pose = Isometry3::translation(0.3, 0.0, 0.0075);
+            let at_bottom = Isometry3::translation(0.0, 0.0, -0.0075);
+            let raised = b.tips_raised(k, &pose, &frames, &at_bottom).unwrap();
+            let tips = poses::grasp_target(&pose, &raised).translation.z;
+            assert!((tips - TIPS_RAISED).abs() < 1e-9, "tips at {tips} m");
+            let clear = Isometry3::translation(0.0, 0.0, -0.005);
+            assert!(b.tips_raised(k, &pose, &frames, &clear).is_none());
+            let side = Isometry3::from_parts(
+                Translation3::new(0.0, 0.0, -0.0075),
+                UnitQuaternion::from_axis_angle(&Vector3::y_axis(), PI / 2.0),
+            );
+            assert!(b.tips_raised(k, &pose, &frames, &side).is_none());
+        });
+        with_backend("fixtures/thesis/clutch_inner.json", |b, part| {
+            let k = part("Plate Washer:1");
+            let frames = PartFrames::new(&b.asm.parts[k], &b.analysis.parts[k]);
+            // The 1 mm washer flat on the table, taken by its rim down to the table.
+            let pose = Isometry3::translation(0.3, 0.0, 0.0005);
+            let rim = Isometry3::translation(0.03, 0.0, -0.0005);
+            assert!(b.tips_raised(k, &pose, &frames, &rim).is_none());
         });
     }
 }

@@ -90,7 +90,7 @@ pub(super) fn from_above(pose: &Isometry3<f64>, g: &Isometry3<f64>) -> bool {
 
 /// How far above the table the pads' tips must end for a grasp from straight above to leave
 /// the table out of its collision check, metres.
-const TIPS_OVER_TABLE: f64 = 0.0005;
+pub(super) const TIPS_OVER_TABLE: f64 = 0.0005;
 
 impl RapierBackend<'_> {
     /// Whether arm `arm` holding `k` with `f` reaches the final pose (gripper closed on the part,
@@ -413,11 +413,20 @@ impl RapierBackend<'_> {
         // from the arm's base (reaching out, not back towards itself).
         let base = self.arms[arm].base.translation.vector;
         let outward = |f: &PartFrames| naturalness(&final_pose, f, &base);
-        let candidates: Vec<PartFrames> = (all.iter().copied())
+        let mut candidates: Vec<PartFrames> = (all.iter().copied())
             .filter(from_above)
             .map(|g| frames.with_grasp(g))
             .filter(now)
             .collect();
+        if candidates.is_empty() && !in_place {
+            // Taken by its full length, the tips at the end face it stands on (an o2ac grasp
+            // of the WRS idler spacer): the same grasps with the tips raised off the table.
+            candidates = (all.iter())
+                .filter(|g| from_above(g))
+                .filter_map(|g| self.tips_raised(k, pose, &frames, g))
+                .filter(now)
+                .collect();
+        }
         if super::tracing() {
             for f in &candidates {
                 let e = poses::grasp_target(&final_pose, f);
