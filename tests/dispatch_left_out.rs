@@ -293,6 +293,31 @@ fn a_part_let_go_of_in_the_air_that_drops_out_of_the_part_on_it_is_left_out() {
 }
 
 #[test]
+fn a_part_carried_by_a_part_put_back_is_left_out_with_it() {
+    let (kb, g) = planned("perfume");
+    // The straw, let go of, hangs from the spring; the spring sticks on its way into the bottle
+    // and is put back: the straw, which no skill puts in on its own, is left out with it.
+    let (report, commands) = recorded(&kb, &g, &spring_on_straw(4), |c, b| {
+        if c.kind == SkillKind::Insert && c.onto.as_deref() == Some("Bottle:1") {
+            return Err(Failure::Collision("Spring:1 is stuck in Bottle:1".into()));
+        }
+        b.execute(c)
+    });
+    assert!(
+        commands.contains(&(5, SkillKind::Release, true)),
+        "the spring is put back: {commands:?}"
+    );
+    assert_eq!(
+        parts_left_out(&report),
+        vec![("Straw:1", 5), ("Spring:1", 5)]
+    );
+    assert_eq!(
+        report.left_out[0].why,
+        "it was to go in with Spring:1, which was left out and put back on the table without it"
+    );
+}
+
+#[test]
 fn a_part_lost_from_the_hand_before_its_put_back_is_taken_again_and_put_back() {
     let (kb, g) = switch();
     // The pin sticks on its way in; when the arm is to put it back, it is no longer in the hand

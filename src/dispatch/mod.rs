@@ -20,7 +20,8 @@ use crate::error::{Error, Result};
 use crate::interpret::{Skill, SkillKind, SkillSequence};
 use crate::store::KnowledgeBase;
 use recover::{
-    carrier, destination, let_go_first, missed, put_back, recovery, reseat, rests, Missed,
+    carried_by, carrier, destination, let_go_first, missed, put_back, recovery, reseat, rests,
+    Missed,
 };
 pub use world::World;
 
@@ -350,6 +351,20 @@ pub fn dispatch(
         }
         if let Some((at, part, why)) = putting_back.take() {
             if skill.removal && skill.moved() == Some(part.as_str()) {
+                // What it carried, put onto it in the air to go in with it and let go of (the
+                // perfume's straw under its spring), comes off it as it is put back: left out
+                // with it. One still held is put back by its own Release.
+                for c in carried_by(seq, &part) {
+                    let holding = world.predicted(kb, &[c])?.holding;
+                    let held = holding.values().any(|h| h.as_deref() == Some(c));
+                    if !held && out_at(&left_out, c).is_none() {
+                        left_out.push(LeftOut {
+                            part: c.to_string(),
+                            at,
+                            why: format!("it was to go in with {part}, which was left out and put back on the table without it"),
+                        });
+                    }
+                }
                 left_out.push(LeftOut { part, at, why });
             } else {
                 putting_back = Some((at, part, why));
