@@ -204,24 +204,22 @@ impl CellWorld {
 
     /// Whether each pad of arm `arm` touches part `part` (active contacts).
     pub fn pad_contacts(&self, arm: usize, part: usize) -> [bool; 2] {
-        let (Some(g), Some(collider)) = (&self.arms[arm].gripper, self.part_collider(part)) else {
+        let Some(g) = &self.arms[arm].gripper else {
             return [false; 2];
         };
-        g.pads.map(|(_, pad, _)| {
-            self.world
-                .contact_pair(pad, collider)
-                .is_some_and(|c| c.has_any_active_contact())
-        })
+        g.pads.map(|(_, pad, _)| self.collider_touches(pad, part))
     }
 
     /// Whether arm `arm`'s palm touches part `part` (active contacts).
     pub fn palm_contact(&self, arm: usize, part: usize) -> bool {
-        let (Some(g), Some(collider)) = (&self.arms[arm].gripper, self.part_collider(part)) else {
-            return false;
-        };
-        self.world
-            .contact_pair(g.palm, collider)
-            .is_some_and(|c| c.has_any_active_contact())
+        (self.arms[arm].gripper.as_ref()).is_some_and(|g| self.collider_touches(g.palm, part))
+    }
+
+    /// Whether collider `c` touches part `part` (active contacts).
+    fn collider_touches(&self, c: ColliderHandle, part: usize) -> bool {
+        self.part_collider(part).is_some_and(|p| {
+            (self.world.contact_pair(c, p)).is_some_and(|pair| pair.has_any_active_contact())
+        })
     }
 
     /// What `part` touches now (active contacts), named for a report of a part that is stuck:

@@ -8,7 +8,7 @@ use std::f64::consts::PI;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
-use super::grasps::{closed_width, TIPS_OVER_TABLE};
+use super::grasps::{closed_width, straight_down, TIPS_OVER_TABLE};
 use super::synth::{
     box_grasps, end_grasps, pads_hold, side_grasps, stands_up, symmetries, BOX_EDGE, END_SHALLOW,
     MIN_HOLD, SHALLOW,
@@ -127,11 +127,11 @@ impl RapierBackend<'_> {
         frames: &PartFrames,
         g: &Isometry3<f64>,
     ) -> Option<PartFrames> {
-        let down = (pose.rotation * g.rotation * -Vector3::z()).dot(&-Vector3::z());
+        let down = straight_down(&(pose.rotation * g.rotation * -Vector3::z()));
         let tips = poses::grasp_target(pose, &frames.with_grasp(*g))
             .translation
             .z;
-        if down <= 10f64.to_radians().cos() || tips >= TIPS_OVER_TABLE {
+        if !down || tips >= TIPS_OVER_TABLE {
             return None;
         }
         let raised = frames.with_grasp(g * Translation3::new(0.0, 0.0, TIPS_RAISED - tips));

@@ -92,6 +92,15 @@ pub(super) fn from_above(pose: &Isometry3<f64>, g: &Isometry3<f64>) -> bool {
 /// the table out of its collision check, metres.
 pub(super) const TIPS_OVER_TABLE: f64 = 0.0005;
 
+/// Within how many degrees of straight down a grasp's approach counts as coming straight down
+/// (for the table under its tips).
+const STRAIGHT_DOWN: f64 = 10.0;
+
+/// Whether a grasp approaching along `approach` (world) comes straight down.
+pub(super) fn straight_down(approach: &Vector3<f64>) -> bool {
+    approach.dot(&-Vector3::z()) > STRAIGHT_DOWN.to_radians().cos()
+}
+
 impl RapierBackend<'_> {
     /// Whether arm `arm` holding `k` with `f` reaches the final pose (gripper closed on the part,
     /// clear of everything but the part) and the insertion's pre-contact pose. (Whether it also
@@ -350,9 +359,9 @@ impl RapierBackend<'_> {
         poses::grasp_approach(pose, f, super::skills::MARGIN).is_ok_and(|a| {
             let distant = poses::flange_target(&a.distant, tcp);
             let exact = poses::flange_target(&a.exact, tcp);
-            let down = (exact.rotation * Vector3::z()).dot(&-Vector3::z());
+            let down = straight_down(&(exact.rotation * Vector3::z()));
             let tips_clear = a.exact.translation.vector.z >= TIPS_OVER_TABLE;
-            let ignored: &[&str] = if down > 10f64.to_radians().cos() && tips_clear {
+            let ignored: &[&str] = if down && tips_clear {
                 &[p.name.as_str(), "table"]
             } else {
                 &[p.name.as_str()]
