@@ -188,34 +188,6 @@ fn the_perfume_spring_goes_onto_the_straw_held_in_the_air_by_its_end() {
     assert!(m < 1e-3 && rad.to_degrees() < 1.0, "{m} m, {rad} rad");
 }
 
-#[test]
-fn the_perfume_straw_let_go_of_hangs_from_the_spring_pressed_onto_it() {
-    // Into the bottle the spring needs the right arm's room: the straw is let go of first and
-    // stays on the spring pressed onto it, a subassembly (it used to drop out of it). The
-    // spring then sticks at the bottle's neck, the hand meeting the bottle, and is put back; the
-    // straw, which it was to carry in, is left out with it.
-    let (report, _, _) = run("thesis/perfume.json", 5, RapierOptions::default());
-    assert!(report.stop.is_none(), "{:?}", report.stop);
-    let straw = report.records.iter().find(|r| r.index == 5).unwrap();
-    assert_eq!(straw.outcome, "ok", "{:?}", report.records);
-    let out: Vec<(&str, &str)> = (report.left_out.iter())
-        .map(|l| (l.part.as_str(), l.why.as_str()))
-        .collect();
-    assert_eq!(out.len(), 2, "{out:?}");
-    assert_eq!(out[0].0, "Straw:1");
-    assert!(
-        out[0].1.starts_with("it was to go in with Spring:1"),
-        "{}",
-        out[0].1
-    );
-    assert_eq!(out[1].0, "Spring:1");
-    assert!(
-        out[1].1.contains("the hand touches Bottle:1"),
-        "{}",
-        out[1].1
-    );
-}
-
 /// The whole outer clutch (36 skills, ≈ 166 simulated seconds). Lying in its tray the hub can
 /// only be taken by its side, and so held the palm meets the discs it goes through; the right
 /// arm stands it up on the table, takes it again by its top end and puts it in within
@@ -272,8 +244,8 @@ fn the_outer_clutch_hub_is_stood_up_and_the_end_piece_left_out_as_too_wide() {
     assert_eq!(within, 8);
 }
 
-/// The whole perfume (11 skills, ≈ 55 simulated seconds): the spring, with the straw let go of
-/// (in the way of the spring's arm), sticks on its way into the bottle; it is taken out the way
+/// The whole perfume (11 skills, ≈ 57 simulated seconds): the spring, with the straw let go of
+/// (in the way of the spring's arm) hanging from it, sticks on its way into the bottle; it is taken out the way
 /// it was going in, set down where it was kitted, and left out with what goes onto it; the run
 /// goes on to its end.
 #[test]
@@ -300,12 +272,15 @@ fn a_part_stuck_on_its_way_in_is_put_back_on_the_table_and_the_run_goes_on() {
     let (m, rad) = report.records[at].pose_error.unwrap();
     assert!(m < 5e-3 && rad.to_degrees() < 2.0, "{m} m, {rad} rad");
     // Before that, the straw: let go of in the air so the spring's insertion had room, it
-    // dropped out of the spring (a plain insertion: nothing secures the two), and is left out.
+    // hung from the spring pressed onto it (a subassembly: it used to drop out of it) and rode
+    // along; the spring is put back without it, and it is left out with the spring.
+    let straw = report.records.iter().find(|r| r.index == 5).unwrap();
+    assert_eq!(straw.outcome, "ok", "{:?}", report.records);
     let out: Vec<&str> = report.left_out.iter().map(|l| l.part.as_str()).collect();
     assert_eq!(out, ["Straw:1", "Spring:1", "Top:1", "Brace:1"]);
     let straw = &report.left_out[0].why;
     assert!(
-        straw.starts_with("let go of in the air, it dropped out of Spring:1"),
+        straw.starts_with("it was to go in with Spring:1, which was left out"),
         "{straw}"
     );
 }
