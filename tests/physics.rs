@@ -338,6 +338,26 @@ fn a_hub_stood_up_on_the_table_stays_where_it_stands() {
 }
 
 #[test]
+fn a_slender_shaft_stood_on_its_end_stays_standing() {
+    // The BDU's idler shaft (r 3, h 35 mm), stood on its end in its tray: as a bare 24-sided
+    // prism it rocked on its end face and lay on the table within 3 s.
+    let (l, cell) = fixture("fixtures/thesis/bdu.json");
+    let shaft = part(&l.assembly, "BGPSL6-9-L30-F7:1");
+    let mut start = cell.kitting_poses(&l.assembly, &[]);
+    let com = l.assembly.parts[shaft].center_of_mass.coords;
+    start[shaft] = Isometry3::translation(0.4, -0.3, 0.0175) * nalgebra::Translation3::from(-com);
+    let fixed: Vec<bool> = l.assembly.parts.iter().map(|p| p.grounded).collect();
+    let mut w = CellWorld::new(&l.assembly, &l.analysis, &cell, &start, &fixed);
+    w.run(0.5);
+    let settled = w.pose(shaft).unwrap();
+    assert!((settled.translation.z - start[shaft].translation.z).abs() < 0.5e-3);
+    w.run(5.0);
+    let d = settled.inverse() * w.pose(shaft).unwrap();
+    assert!(d.translation.vector.norm() < 0.5e-3, "{d}");
+    assert!(d.rotation.angle() < 0.2f64.to_radians(), "{d}");
+}
+
+#[test]
 fn a_hand_taking_a_second_part_lets_go_of_the_first() {
     use flexasm::backend::physics::GripperSpec;
     let (l, cell, start, fixed) = cap_in_the_air();

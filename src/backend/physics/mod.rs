@@ -136,14 +136,11 @@ fn shape(s: &Shape) -> Option<Dynamic> {
                 })
                 .collect();
             let prism = SharedShape::convex_hull(&points)?;
-            if *height > 5.0 * radius {
-                // Too slender to stand on an end (a pin, a straw, a shaft).
-                return Some((prism, *pose));
-            }
             // Standing on an end face, the prism alone walks (a 50 mm hub 4 mm in 5 s, nothing
-            // else touching): parry's contact features have four vertices at most, so its
-            // 24-gon end face meets the table in a patch at one side. A square plate well
-            // inside each end face, flush with it, gives the table a four-point contact.
+            // else touching) or, slender, falls over (the BDU's 35 mm idler shaft in 3 s):
+            // parry's contact features have four vertices at most, so its 24-gon end face meets
+            // the table in a patch at one side. A square plate well inside each end face, flush
+            // with it, gives the table a four-point contact.
             let half = 0.6 * radius;
             let t = (0.1 * height).min(1e-3);
             let plate = SharedShape::cuboid(half as f32, half as f32, (t / 2.0) as f32);

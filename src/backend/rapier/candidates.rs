@@ -10,8 +10,8 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 use super::grasps::{closed_width, straight_down, TIPS_OVER_TABLE};
 use super::synth::{
-    box_grasps, end_grasps, pads_hold, side_grasps, stands_up, symmetries, BOX_EDGE, END_SHALLOW,
-    MIN_HOLD, SHALLOW,
+    box_grasps, end_grasps, pads_hold, side_grasps, slender, stands_up, symmetries, BOX_EDGE,
+    END_SHALLOW, MIN_HOLD, SHALLOW,
 };
 use super::RapierBackend;
 use crate::backend::physics::GripperSpec;
@@ -173,11 +173,12 @@ fn synthesised(shape: &Shape, spec: &GripperSpec) -> Vec<Isometry3<f64>> {
                 spec.pad[1] / 2.0,
                 depth,
             ));
-            // A short one also along its axis (standing: in its tray, or stood up), and a disc
-            // (it lies flat): by its rim from the end face up, the pads also only over its
+            // A short one also along its axis (standing: in its tray, or stood up), a slender
+            // one by its end ([`slender`]: only where nothing else fits), and a disc (it lies
+            // flat): by its rim from the end face up, the pads also only over its
             // last millimetres (a pulley pushed onto a shaft that stands out of its back).
             let standing = stands_up(*radius, *height);
-            if standing || *height < 2.0 * radius {
+            if standing || slender(*radius, *height) || *height < 2.0 * radius {
                 let clear = if standing { 0.0 } else { END_SHALLOW[0] };
                 out.extend(end_grasps(pose, *height, depth, clear));
             }
@@ -241,6 +242,45 @@ mod tests {
             );
             // The hub beside it: across its 24 mm, and by its ends.
             assert!(!b.grasp_candidates(part("Splined Hub:1")).is_empty());
+        });
+    }
+
+    /// A slender cylinder (the BDU's 35 mm idler shaft, r 3 mm) is also taken along its axis
+    /// by its end, down to its last 2 mm; stood on that end it counts as standing tall (in its
+    /// tray only where nothing else fits).
+    #[test]
+    fn a_slender_shaft_is_also_taken_by_its_end() {
+        use super::super::synth::{slender, stands_slender};
+        with_backend("fixtures/thesis/bdu.json", |b, part| {
+            let k = part("BGPSL6-9-L30-F7:1");
+            let p = &b.asm.parts[k];
+            let Some(crate::model::Shape::Cylinder {
+                radius,
+                height,
+                pose,
+            }) = &p.shape
+            else {
+                panic!("a cylinder");
+            };
+            assert!(slender(*radius, *height));
+            let com = Translation3::from(p.center_of_mass.coords);
+            // In the part frame: along the cylinder's axis, the tips this far inside an end.
+            let depths: Vec<f64> = (b.grasp_candidates(k).iter())
+                .map(|g| pose.inverse() * com * g)
+                .filter(|g| (g.rotation * Vector3::z()).z.abs() > 0.999)
+                .map(|g| height / 2.0 - g.translation.vector.z.abs())
+                .collect();
+            for d in [0.002, 0.003] {
+                assert!(
+                    depths.iter().any(|x| (x - d).abs() < 1e-9),
+                    "{d}: {depths:?}"
+                );
+            }
+            // Stood on that end, it stands tall: only where nothing else fits.
+            let up = pose.rotation.inverse();
+            assert!(stands_slender(p.shape.as_ref(), &up));
+            let lying = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), PI / 2.0) * up;
+            assert!(!stands_slender(p.shape.as_ref(), &lying));
         });
     }
 

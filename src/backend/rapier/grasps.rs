@@ -13,7 +13,7 @@ use std::f64::consts::PI;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
-use super::synth::{rolled_down, waits_in_tray};
+use super::synth::{rolled_down, stands_slender, waits_in_tray};
 use super::RapierBackend;
 use crate::backend::Failure;
 use crate::kinematics::poses::{self, PartFrames};
@@ -51,13 +51,7 @@ fn naturalness(pose: &Isometry3<f64>, f: &PartFrames, base: &Vector3<f64>) -> f6
 }
 
 /// What leaving the other arm room adds to a grasp's score: more than any naturalness.
-fn room_bonus(room: bool) -> f64 {
-    if room {
-        10.0
-    } else {
-        0.0
-    }
-}
+const ROOM_BONUS: f64 = 10.0;
 
 /// Why a grasp does not fit ([`RapierBackend::fits_alone`]).
 struct Misfit {
@@ -102,6 +96,25 @@ pub(super) fn straight_down(approach: &Vector3<f64>) -> bool {
 }
 
 impl RapierBackend<'_> {
+    /// What grasp `f` of part `k` by arm `arm` scores for the room it leaves the other arm
+    /// ([`ROOM_BONUS`] each): room to put its part on `k` held in place, and the way in for
+    /// the parts put on `k` in the air. The second counts also where no grasp leaves the first:
+    /// the BDU's idler shaft, held in the air by its last 3 mm while its pulley goes on, was
+    /// taken by its last 15 mm (no grasp leaves room for its nut once it is in its plate), and
+    /// the pulley stuck on the pads. Returns the score and whether it leaves room.
+    pub(super) fn room_score(&self, arm: usize, k: usize, f: &PartFrames) -> (f64, bool) {
+        let room = self.leaves_room(arm, k, f);
+        // Without a part put on it held in place, the first is the second.
+        let held = self.partner.held.get(k).is_some_and(Option::is_some);
+        let path = if held {
+            self.leaves_path(arm, k, f)
+        } else {
+            room
+        };
+        let bonus = |b: bool| if b { ROOM_BONUS } else { 0.0 };
+        (bonus(room) + bonus(path), room)
+    }
+
     /// Whether arm `arm` holding `k` with `f` reaches the final pose (gripper closed on the part,
     /// clear of everything but the part) and the insertion's pre-contact pose. (Whether it also
     /// leaves the other arm room is [`Self::leaves_room`], a preference among these.)
@@ -308,10 +321,18 @@ impl RapierBackend<'_> {
         let frames = PartFrames::new(p, &self.analysis.parts[k]);
         let final_pose = self.insertion_goal(k);
         let base = a.base.translation.vector;
-        let mut best: Option<(f64, Isometry3<f64>, bool)> = None;
-        for g in self.grasp_candidates(k) {
-            if !waits_in_tray(p.shape.as_ref(), &upright(&g)) {
-                continue;
+        // The best so far: score, grasp, whether it leaves room, whether it stands the part tall.
+        let mut best: Option<(f64, Isometry3<f64>, bool, bool)> = None;
+        // A slender part stood on its end in its tray only if nothing else fits
+        // ([`super::synth::slender`]).
+        let (tall, others): (Vec<_>, Vec<_>) = (self.grasp_candidates(k).into_iter())
+            .filter(|g| waits_in_tray(p.shape.as_ref(), &upright(g)))
+            .partition(|g| stands_slender(p.shape.as_ref(), &upright(g)));
+        for (pass, g) in
+            (others.into_iter().map(|g| (false, g))).chain(tall.into_iter().map(|g| (true, g)))
+        {
+            if pass && best.as_ref().is_some_and(|b| !b.3) {
+                break; // found among the others
             }
             let f = frames.with_grasp(g);
             if !self.fits_alone(arm, k, &f) {
@@ -328,13 +349,20 @@ impl RapierBackend<'_> {
                 }
                 continue;
             }
-            let room = self.leaves_room(arm, k, &f);
-            let score = naturalness(&final_pose, &f, &base) + room_bonus(room);
-            if best.as_ref().is_none_or(|(s, _, _)| score > *s + 1e-9) {
-                best = Some((score, g, room));
+            let (bonus, room) = self.room_score(arm, k, &f);
+            let score = naturalness(&final_pose, &f, &base) + bonus;
+            if best.as_ref().is_none_or(|(s, ..)| score > *s + 1e-9) {
+                best = Some((score, g, room, pass));
             }
         }
-        best.map(|(_, g, room)| (upright(&g), g, room))
+        if let (Some((_, g, room, tall)), true) = (&best, super::tracing()) {
+            eprintln!(
+                "kitting grasp for {}: grasp point {:.4?}, leaves room {room}, stood on end {tall}",
+                p.name,
+                g.translation.vector.as_slice()
+            );
+        }
+        best.map(|(_, g, room, _)| (upright(&g), g, room))
     }
 
     /// Whether arm `arm` reaches part `k` lying at `pose` with `f` now, collision-free: the
@@ -463,7 +491,7 @@ impl RapierBackend<'_> {
                 .iter()
                 .filter(|f| in_place || b.fits_alone(arm, k, f))
             {
-                let score = outward(f) + room_bonus(b.leaves_room(arm, k, f));
+                let score = outward(f) + b.room_score(arm, k, f).0;
                 if best.as_ref().is_none_or(|(s, _)| score > *s + 1e-9) {
                     best = Some((score, f));
                 }

@@ -258,7 +258,7 @@ impl RapierBackend<'_> {
 
     /// Whether arm `arm` holding `k` with `f` in the air leaves every part the other arm puts
     /// on it there its way in ([`Self::holder_in_the_path`]). True where none comes.
-    fn leaves_path(&self, arm: usize, k: usize, f: &PartFrames) -> bool {
+    pub(super) fn leaves_path(&self, arm: usize, k: usize, f: &PartFrames) -> bool {
         if !self.partner.in_air.get(k).copied().unwrap_or(false) {
             return true;
         }

@@ -444,9 +444,13 @@ impl RapierBackend<'_> {
         }
         self.secure(k, onto, kind == SkillKind::Screw)?;
         if kind == SkillKind::Screw {
-            // Tight: the screw skill lets go and backs off along the gripper's approach.
+            // Tight: the screw skill lets go and backs off along the gripper's approach, the
+            // pads opened only a little wider than the part (opened fully, beside the BDU's
+            // idler nut they met the gear motor and the arm could not back off).
             let stroke = self.options.gripper.stroke;
-            self.world()?.set_opening(arm, stroke);
+            let opening = self.world()?.opening(arm).unwrap_or(0.0);
+            self.world()?
+                .set_opening(arm, (opening + RELEASE_CLEARANCE).min(stroke));
             self.settle(0.3)?;
             self.world()?.let_go(arm);
             self.world()?.rest_on(k, onto);

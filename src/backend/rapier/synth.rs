@@ -130,6 +130,21 @@ pub(super) fn stands_up(radius: f64, height: f64) -> bool {
     radius < height && height <= 5.0 * radius
 }
 
+/// Whether a cylinder is a slender one: longer than [`stands_up`] allows (a pin, a shaft). It
+/// has grasps along its axis too, by its end ([`end_grasps`]), for where it is held in the air
+/// or put in place end first with its side covered (the BDU's idler shaft, its pulley and
+/// collar on it, goes through its plate held by its last millimetres only); to be taken so it
+/// must stand on its end, which it does only set down gently: only where nothing else fits.
+pub(super) fn slender(radius: f64, height: f64) -> bool {
+    height > 5.0 * radius
+}
+
+/// Whether `turn` stands a slender cylinder ([`slender`]) on an end face.
+pub(super) fn stands_slender(shape: Option<&Shape>, turn: &UnitQuaternion<f64>) -> bool {
+    cylinder_turned(shape, turn)
+        .is_some_and(|(radius, height, axis)| axis >= UPRIGHT.cos() && slender(radius, height))
+}
+
 /// Whether a cylinder is a small part that stands up ([`stands_up`]) and is no taller than
 /// 30 mm (the outer clutch's 50 mm hub stood up in its tray was in the way of the arm's
 /// shoulder): such a part (a screw, a bolt) can wait standing in its tray.
