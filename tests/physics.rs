@@ -339,7 +339,7 @@ fn a_hub_stood_up_on_the_table_stays_where_it_stands() {
 
 #[test]
 fn a_slender_shaft_stood_on_its_end_stays_standing() {
-    // The BDU's idler shaft (r 3, h 35 mm), stood on its end in its tray: as a bare 24-sided
+    // The BDU's shaft BGPSL6 (r 3, h 35 mm), stood on its end in its tray: as a bare 24-sided
     // prism it rocked on its end face and lay on the table within 3 s.
     let (l, cell) = fixture("fixtures/thesis/bdu.json");
     let shaft = part(&l.assembly, "BGPSL6-9-L30-F7:1");

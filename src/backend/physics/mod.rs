@@ -137,7 +137,7 @@ fn shape(s: &Shape) -> Option<Dynamic> {
                 .collect();
             let prism = SharedShape::convex_hull(&points)?;
             // Standing on an end face, the prism alone walks (a 50 mm hub 4 mm in 5 s, nothing
-            // else touching) or, slender, falls over (the BDU's 35 mm idler shaft in 3 s):
+            // else touching) or, slender, falls over (the BDU's 35 mm shaft BGPSL6 in 3 s):
             // parry's contact features have four vertices at most, so its 24-gon end face meets
             // the table in a patch at one side. A square plate well inside each end face, flush
             // with it, gives the table a four-point contact.

@@ -245,7 +245,7 @@ mod tests {
         });
     }
 
-    /// A slender cylinder (the BDU's 35 mm idler shaft, r 3 mm) is also taken along its axis
+    /// A slender cylinder (the BDU's 35 mm shaft BGPSL6, r 3 mm) is also taken along its axis
     /// by its end, down to its last 2 mm; stood on that end it counts as standing tall (in its
     /// tray only where nothing else fits).
     #[test]

@@ -99,9 +99,9 @@ impl RapierBackend<'_> {
     /// What grasp `f` of part `k` by arm `arm` scores for the room it leaves the other arm
     /// ([`ROOM_BONUS`] each): room to put its part on `k` held in place, and the way in for
     /// the parts put on `k` in the air. The second counts also where no grasp leaves the first:
-    /// the BDU's idler shaft, held in the air by its last 3 mm while its pulley goes on, was
+    /// the BDU's shaft BGPSL6, held in the air by its last 3 mm while its gear goes on, was
     /// taken by its last 15 mm (no grasp leaves room for its nut once it is in its plate), and
-    /// the pulley stuck on the pads. Returns the score and whether it leaves room.
+    /// the gear stuck on the pads. Returns the score and whether it leaves room.
     pub(super) fn room_score(&self, arm: usize, k: usize, f: &PartFrames) -> (f64, bool) {
         let room = self.leaves_room(arm, k, f);
         // Without a part put on it held in place, the first is the second.

@@ -446,7 +446,7 @@ impl RapierBackend<'_> {
         if kind == SkillKind::Screw {
             // Tight: the screw skill lets go and backs off along the gripper's approach, the
             // pads opened only a little wider than the part (opened fully, beside the BDU's
-            // idler nut they met the gear motor and the arm could not back off).
+            // nut on the shaft BGPSL6 they met the gear motor and the arm could not back off).
             let stroke = self.options.gripper.stroke;
             let opening = self.world()?.opening(arm).unwrap_or(0.0);
             self.world()?

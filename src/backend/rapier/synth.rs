@@ -132,7 +132,7 @@ pub(super) fn stands_up(radius: f64, height: f64) -> bool {
 
 /// Whether a cylinder is a slender one: longer than [`stands_up`] allows (a pin, a shaft). It
 /// has grasps along its axis too, by its end ([`end_grasps`]), for where it is held in the air
-/// or put in place end first with its side covered (the BDU's idler shaft, its pulley and
+/// or put in place end first with its side covered (the BDU's shaft BGPSL6, its gear and
 /// collar on it, goes through its plate held by its last millimetres only); to be taken so it
 /// must stand on its end, which it does only set down gently: only where nothing else fits.
 pub(super) fn slender(radius: f64, height: f64) -> bool {
