@@ -145,20 +145,19 @@ pub(super) fn carrier<'a>(
 
 /// The parts `part` carries in `seq`: those it is inserted onto that an arm takes but no skill
 /// inserts (held in the air, they go into the assembly with it: the perfume's straw, onto
-/// which its spring is pressed before the spring goes into the bottle).
+/// which its spring is pressed before the spring goes into the bottle), once per skill putting
+/// `part` onto one (the caller skips a part already left out).
 pub(super) fn carried_by<'a>(seq: &'a SkillSequence, part: &str) -> Vec<&'a str> {
     let inserted = |p: &str| {
         (seq.skills.iter()).any(|s| s.moved() == Some(p) && s.onto().is_some() && !s.removal)
     };
     let taken =
         |p: &str| (seq.skills.iter()).any(|s| s.kind == SkillKind::Grasp && s.moved() == Some(p));
-    let mut out: Vec<&str> = (seq.skills.iter())
+    (seq.skills.iter())
         .filter(|s| s.moved() == Some(part) && !s.removal)
         .filter_map(|s| s.onto())
         .filter(|&q| taken(q) && !inserted(q))
-        .collect();
-    out.dedup();
-    out
+        .collect()
 }
 
 /// What becomes of the part of a skill whose effect the backend did not confirm.

@@ -332,12 +332,19 @@ impl RapierBackend<'_> {
     pub(super) fn moving_with(&self, k: usize) -> Vec<usize> {
         let mut root = k;
         for _ in 0..self.asm.parts.len() {
-            match self.links.get(&root) {
-                Some(&(p, _)) if !self.in_place(p) => root = p,
-                _ => break,
+            match self.in_air_parent(root) {
+                Some(p) => root = p,
+                None => break,
             }
         }
         self.group(root)
+    }
+
+    /// The part `k` is linked onto while that one is not in place (a subassembly built in
+    /// the air), if any.
+    pub(super) fn in_air_parent(&self, k: usize) -> Option<usize> {
+        let &(p, _) = self.links.get(&k)?;
+        (!self.in_place(p)).then_some(p)
     }
 
     /// [`Self::approach_distance`] with the parent at `parent_pose`.

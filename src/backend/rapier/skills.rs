@@ -381,7 +381,7 @@ impl RapierBackend<'_> {
         // A part moved now (loosened, delivered partly screwed, seated) leaves its old joint —
         // not one to another part in the air: that is a subassembly, carried along (the
         // perfume's spring, pressed onto the straw held in the air, takes it into the bottle).
-        let carried = (self.links.get(&k)).is_some_and(|&(p, _)| p != onto && !self.in_place(p));
+        let carried = self.in_air_parent(k).is_some_and(|p| p != onto);
         if !carried {
             if let Some((_, joint)) = self.links.remove(&k) {
                 self.world()?.detach(joint);
