@@ -178,9 +178,14 @@ fn synthesised(shape: &Shape, spec: &GripperSpec) -> Vec<Isometry3<f64>> {
             // flat): by its rim from the end face up, the pads also only over its
             // last millimetres (a pulley pushed onto a shaft that stands out of its back).
             let standing = stands_up(*radius, *height);
-            if standing || slender(*radius, *height) || *height < 2.0 * radius {
+            let thin = slender(*radius, *height);
+            if standing || thin || *height < 2.0 * radius {
                 let clear = if standing { 0.0 } else { END_SHALLOW[0] };
-                out.extend(end_grasps(pose, *height, depth, clear));
+                // A slender one's only at the quarter turns its symmetries give: a thin end
+                // has no neighbours to turn the pads away from, and every grasp is judged for
+                // both arms at set-up (the switch's 2 mm pin, with six, took 2.5 times as long).
+                let rolls = if thin { 1 } else { 6 };
+                out.extend(end_grasps(pose, *height, depth, clear, rolls));
             }
         }
         _ => {}

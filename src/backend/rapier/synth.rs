@@ -271,7 +271,7 @@ pub(super) fn pads_hold(
 
 /// Grasps synthesised along the axis of a cylinder (axis along Z of `centre`, in the part
 /// frame): the gripper coming at either end face, the pads closing across the diameter (in
-/// six directions 15° apart), the
+/// `rolls` directions 15° apart), the
 /// tool centre point `depth` below the face (the far end's 3 mm left clear: the pads must not
 /// reach the table under a standing part) and also only [`END_SHALLOW`] below it (what a
 /// screw going into a plate leaves out to hold), deepest first; none deeper than `height` less
@@ -282,6 +282,7 @@ pub(super) fn end_grasps(
     height: f64,
     depth: f64,
     clear: f64,
+    rolls: usize,
 ) -> Vec<Isometry3<f64>> {
     let deep = depth.min(height - END_SHALLOW[0]);
     let mut depths = END_SHALLOW.to_vec();
@@ -300,10 +301,10 @@ pub(super) fn end_grasps(
         };
         for &d in &depths {
             let at = Vector3::z() * sign * (height / 2.0 - d);
-            // Turned about the axis in steps of 15° (the cylinder's symmetries add the
+            // Turned about the axis in `rolls` steps of 15° (the cylinder's symmetries add the
             // quarter turns): pads clear of neighbours 15 mm off the axis (a motor's shaft and
             // screw heads around it).
-            for k in 0..6 {
+            for k in 0..rolls {
                 let about =
                     UnitQuaternion::from_axis_angle(&Vector3::z_axis(), k as f64 * PI / 12.0);
                 out.push(centre * Isometry3::from_parts(Translation3::from(at), rotation * about));
@@ -500,7 +501,7 @@ mod tests {
         assert!(!stands_on_end(0.03, 0.001), "a disc is not stood on end");
         assert!(!stands_on_end(0.0015, 0.08), "a straw falls over");
         assert!(!stands_on_end(0.012, 0.05), "a hub is no screw");
-        let grasps = end_grasps(&centre, 0.014, 0.015, 0.0);
+        let grasps = end_grasps(&centre, 0.014, 0.015, 0.0, 6);
         // Both ends × (deep: 11 mm, the far end's 3 mm left clear; shallow: 3 and 2 mm) × six
         // closing directions.
         assert_eq!(grasps.len(), 36);
