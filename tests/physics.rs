@@ -318,43 +318,46 @@ fn a_pulley_pressed_on_a_shaft_held_by_a_joint_does_not_sag() {
     assert!(off < 0.5, "the pulley hangs {off:.2}° off its shaft");
 }
 
-#[test]
-fn a_hub_stood_up_on_the_table_stays_where_it_stands() {
-    // The outer clutch's splined hub (r 12, h 50 mm) stood on its end, as a regrasp leaves it.
-    let (l, cell) = fixture("fixtures/thesis/clutch_outer.json");
-    let hub = part(&l.assembly, "Splined Hub:1");
+/// Stands part `name` of `path` on its end, its centre `centre_z` above the table at (0.4,
+/// −0.3), lets it settle there (within 0.5 mm) for 0.5 s and returns how far (m, rad) it then
+/// moves in 5 s with nothing touching it.
+fn stood_on_end(path: &str, name: &str, centre_z: f64) -> (f64, f64) {
+    let (l, cell) = fixture(path);
+    let k = part(&l.assembly, name);
     let mut start = cell.kitting_poses(&l.assembly, &[]);
-    let com = l.assembly.parts[hub].center_of_mass.coords;
-    start[hub] = Isometry3::translation(0.4, -0.3, 0.025) * nalgebra::Translation3::from(-com);
+    let com = l.assembly.parts[k].center_of_mass.coords;
+    start[k] = Isometry3::translation(0.4, -0.3, centre_z) * nalgebra::Translation3::from(-com);
     let fixed: Vec<bool> = l.assembly.parts.iter().map(|p| p.grounded).collect();
     let mut w = CellWorld::new(&l.assembly, &l.analysis, &cell, &start, &fixed);
     w.run(0.5);
-    let settled = w.pose(hub).unwrap();
+    let settled = w.pose(k).unwrap();
     w.run(5.0);
-    // As a bare 24-sided prism it walked 4.3 mm in those 5 s.
-    let d = settled.inverse() * w.pose(hub).unwrap();
-    assert!(d.translation.vector.norm() < 0.5e-3, "{d}");
-    assert!(d.rotation.angle() < 0.1f64.to_radians(), "{d}");
+    let d = settled.inverse() * w.pose(k).unwrap();
+    let standing = Isometry3::translation(0.4, -0.3, centre_z);
+    let from_start = standing.inverse() * settled * nalgebra::Translation3::from(com);
+    assert!(
+        from_start.translation.vector.norm() < 0.5e-3,
+        "{from_start}"
+    );
+    (d.translation.vector.norm(), d.rotation.angle())
+}
+
+#[test]
+fn a_hub_stood_up_on_the_table_stays_where_it_stands() {
+    // The outer clutch's splined hub (r 12, h 50 mm) stood on its end, as a regrasp leaves it.
+    // As a bare 24-sided prism it walked 4.3 mm in 5 s.
+    let (moved, turned) = stood_on_end("fixtures/thesis/clutch_outer.json", "Splined Hub:1", 0.025);
+    assert!(moved < 0.5e-3, "{moved} m");
+    assert!(turned < 0.1f64.to_radians(), "{turned} rad");
 }
 
 #[test]
 fn a_slender_shaft_stood_on_its_end_stays_standing() {
     // The BDU's shaft BGPSL6 (r 3, h 35 mm), stood on its end in its tray: as a bare 24-sided
     // prism it rocked on its end face and lay on the table within 3 s.
-    let (l, cell) = fixture("fixtures/thesis/bdu.json");
-    let shaft = part(&l.assembly, "BGPSL6-9-L30-F7:1");
-    let mut start = cell.kitting_poses(&l.assembly, &[]);
-    let com = l.assembly.parts[shaft].center_of_mass.coords;
-    start[shaft] = Isometry3::translation(0.4, -0.3, 0.0175) * nalgebra::Translation3::from(-com);
-    let fixed: Vec<bool> = l.assembly.parts.iter().map(|p| p.grounded).collect();
-    let mut w = CellWorld::new(&l.assembly, &l.analysis, &cell, &start, &fixed);
-    w.run(0.5);
-    let settled = w.pose(shaft).unwrap();
-    assert!((settled.translation.z - start[shaft].translation.z).abs() < 0.5e-3);
-    w.run(5.0);
-    let d = settled.inverse() * w.pose(shaft).unwrap();
-    assert!(d.translation.vector.norm() < 0.5e-3, "{d}");
-    assert!(d.rotation.angle() < 0.2f64.to_radians(), "{d}");
+    let (moved, turned) = stood_on_end("fixtures/thesis/bdu.json", "BGPSL6-9-L30-F7:1", 0.0175);
+    assert!(moved < 0.5e-3, "{moved} m");
+    assert!(turned < 0.2f64.to_radians(), "{turned} rad");
 }
 
 #[test]
