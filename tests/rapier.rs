@@ -262,6 +262,13 @@ fn a_part_stuck_on_its_way_in_is_put_back_on_the_table_and_the_run_goes_on() {
         "{}",
         spring.why
     );
+    // Held by its side, the hand meets the bottle's neck (the assertion of the five-skill test
+    // folded into this one).
+    assert!(
+        spring.why.contains("the hand touches Bottle:1"),
+        "{}",
+        spring.why
+    );
     // The put-back: a removal Release under the insertion's number, right after it.
     let at = (report.records.iter())
         .position(|r| r.index == 4 && r.kind.name() == "Release")
