@@ -183,7 +183,8 @@ fn synthesised(shape: &Shape, spec: &GripperSpec) -> Vec<Isometry3<f64>> {
                 let clear = if standing { 0.0 } else { END_SHALLOW[0] };
                 // A slender one's only at the quarter turns its symmetries give: a thin end
                 // has no neighbours to turn the pads away from, and every grasp is judged for
-                // both arms at set-up (the switch's 2 mm pin, with six, took it from 3.4 to 10.1 s).
+                // both arms at set-up (with six, the switch's 2 mm pin took it from 3.4 to
+                // 10.1 s).
                 let rolls = if thin { 1 } else { 6 };
                 out.extend(end_grasps(pose, *height, depth, clear, rolls));
             }
