@@ -223,17 +223,25 @@ fn spring_on_straw(release_at: usize) -> SkillSequence {
     sequence(skills)
 }
 
-#[test]
-fn a_part_held_in_the_air_for_a_part_left_out_is_put_back_not_dropped() {
+/// [`spring_on_straw`] dispatched with the spring's insertion onto `onto` stuck.
+fn spring_stuck_on(
+    release_at: usize,
+    onto: &str,
+) -> (flexasm::dispatch::Report, Vec<(usize, SkillKind, bool)>) {
     let (kb, g) = planned("perfume");
-    // The spring sticks on its way onto the straw and is put back: letting go of the straw,
-    // which nothing has put in place, would drop it; it is put back on the table too.
-    let (report, commands) = recorded(&kb, &g, &spring_on_straw(7), |c, b| {
-        if c.kind == SkillKind::Insert && c.onto.as_deref() == Some("Straw:1") {
-            return Err(Failure::Collision("Spring:1 is stuck on Straw:1".into()));
+    recorded(&kb, &g, &spring_on_straw(release_at), |c, b| {
+        if c.kind == SkillKind::Insert && c.onto.as_deref() == Some(onto) {
+            return Err(Failure::Collision(format!("Spring:1 is stuck on {onto}")));
         }
         b.execute(c)
-    });
+    })
+}
+
+#[test]
+fn a_part_held_in_the_air_for_a_part_left_out_is_put_back_not_dropped() {
+    // The spring sticks on its way onto the straw and is put back: letting go of the straw,
+    // which nothing has put in place, would drop it; it is put back on the table too.
+    let (report, commands) = spring_stuck_on(7, "Straw:1");
     assert_eq!(
         commands,
         vec![
@@ -294,15 +302,9 @@ fn a_part_let_go_of_in_the_air_that_drops_out_of_the_part_on_it_is_left_out() {
 
 #[test]
 fn a_part_carried_by_a_part_put_back_is_left_out_with_it() {
-    let (kb, g) = planned("perfume");
     // The straw, let go of, hangs from the spring; the spring sticks on its way into the bottle
     // and is put back: the straw, which no skill puts in on its own, is left out with it.
-    let (report, commands) = recorded(&kb, &g, &spring_on_straw(4), |c, b| {
-        if c.kind == SkillKind::Insert && c.onto.as_deref() == Some("Bottle:1") {
-            return Err(Failure::Collision("Spring:1 is stuck in Bottle:1".into()));
-        }
-        b.execute(c)
-    });
+    let (report, commands) = spring_stuck_on(4, "Bottle:1");
     assert!(
         commands.contains(&(5, SkillKind::Release, true)),
         "the spring is put back: {commands:?}"
