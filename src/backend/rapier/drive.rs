@@ -1,7 +1,6 @@
 //! Moving the arms: inverse kinematics for flange targets, joint-space and straight moves
-//! followed by the joint motors at the velocity and acceleration limits, and closed-loop fine
-//! placement of a held part (the last millimetre is measured, as a force/vision-guided
-//! insertion would, not trusted to the motors' stiffness).
+//! followed by the joint motors at the velocity and acceleration limits (the fine placement of
+//! a held part: [`super::place`]).
 
 use nalgebra::{Isometry3, Translation3};
 
@@ -23,13 +22,6 @@ const STRAIGHT_STEP: (f64, f64) = (0.005, 0.05);
 /// Samples of a straight move whose joint directions turn by less than this (rad) are passed
 /// without stopping.
 const BEND: f64 = 0.35;
-/// A part this far (m, rad) from where it was brought is stuck, not to be corrected.
-pub(super) const JAMMED: (f64, f64) = (5e-3, 5f64.to_radians());
-/// A part touching nothing but the hand holding it is straightened by fine placement up to
-/// this far (m, rad) off.
-const IN_HAND: (f64, f64) = (5e-3, 15f64.to_radians());
-/// Fine placement stops within this position (m) and angle (rad) error.
-const FINE: (f64, f64) = (1.5e-4, 0.1f64.to_radians());
 
 /// The largest joint change between two configurations, radians.
 pub(super) fn joint_step(a: &Joints, b: &Joints) -> f64 {
@@ -466,104 +458,5 @@ impl RapierBackend<'_> {
             }
         }
         self.follow_smooth(arm, &path, scale)
-    }
-
-    /// Moves arm `arm`'s hand so that the part it holds, seen at `seen`, comes to `target`
-    /// (as it sits in the hand now), and lets it settle.
-    fn correct_in_hand(
-        &mut self,
-        arm: usize,
-        seen: &Isometry3<f64>,
-        target: &Isometry3<f64>,
-    ) -> Result<(), Failure> {
-        let measured = self.flange_measured(arm);
-        let in_hand = measured.inverse() * seen;
-        let needed = target * in_hand.inverse();
-        let correction = needed * measured.inverse();
-        let command = correction * self.flange_commanded(arm);
-        self.move_straight(arm, &command, 0.2)?;
-        self.settle(0.2)
-    }
-
-    /// Moves held `part` to `target` (world) within the fine tolerance by measuring and
-    /// correcting, at most a few times; returns the remaining (position, angle) error.
-    pub(super) fn place_precisely(
-        &mut self,
-        arm: usize,
-        part: usize,
-        target: &Isometry3<f64>,
-    ) -> Result<(f64, f64), Failure> {
-        // The best measured so far and the command it was measured at: a correction can
-        // make it worse (a thin part turning against its parent in the hand), and the last
-        // one is measured too.
-        let mut best: Option<((f64, f64), Isometry3<f64>)> = None;
-        let worse = |e: (f64, f64), b: (f64, f64)| {
-            e.0 / FINE.0 + e.1 / FINE.1 > b.0 / FINE.0 + b.1 / FINE.1
-        };
-        for round in 0..=5 {
-            let Some(seen) = self.world.as_ref().and_then(|w| w.pose(part)) else {
-                break;
-            };
-            let error = pose_error(&seen, target);
-            if super::tracing() {
-                eprintln!(
-                    "fine placement: {:.2} mm, {:.2}°",
-                    error.0 * 1e3,
-                    error.1.to_degrees()
-                );
-            }
-            if best.is_none_or(|(b, _)| worse(b, error)) {
-                best = Some((error, self.flange_commanded(arm)));
-            }
-            if round == 5 || (error.0 <= FINE.0 && error.1 <= FINE.1) {
-                break;
-            }
-            let within = |e: (f64, f64)| e.0 <= JAMMED.0 && e.1 <= JAMMED.1;
-            if round > 0 && !within(error) && best.is_some_and(|(b, _)| within(b)) {
-                // A correction turned the part off (a thin pin pivoting between the pads): back
-                // to the best pose measured, below.
-                break;
-            }
-            if !within(error) {
-                // Corrections that large would drive the hand into whatever holds the part;
-                // where nothing does (the part touches only this hand, the hand nothing else),
-                // it sits askew in the hand, and a correction up to IN_HAND straightens it.
-                let name = &self.asm.parts[part].name;
-                let (touching, hand) = self.world.as_ref().map_or_else(Default::default, |w| {
-                    (w.touching(self.asm, part), w.hand_touching(self.asm, arm))
-                });
-                let askew = hand.is_empty()
-                    && (self.world.as_ref()).is_some_and(|w| w.touches_only_hand(part, arm));
-                if askew && error.0 <= IN_HAND.0 && error.1 <= IN_HAND.1 {
-                    self.correct_in_hand(arm, &seen, target)?;
-                    continue;
-                }
-                let what = match (touching.is_empty(), hand.is_empty()) {
-                    (true, true) => "something is in the way".to_string(),
-                    (false, true) => format!("it touches {}", touching.join(", ")),
-                    (true, false) => format!("the hand touches {}", hand.join(", ")),
-                    (false, false) => format!(
-                        "it touches {}; the hand touches {}",
-                        touching.join(", "),
-                        hand.join(", ")
-                    ),
-                };
-                return Err(Failure::Collision(format!(
-                    "{name} is stuck {:.1} mm / {:.1}° from where it was to be: {what}",
-                    error.0 * 1e3,
-                    error.1.to_degrees()
-                )));
-            }
-            self.correct_in_hand(arm, &seen, target)?;
-        }
-        let Some((error, at)) = best else {
-            return Ok((f64::INFINITY, f64::INFINITY));
-        };
-        let now = self.world.as_ref().and_then(|w| w.pose(part));
-        if now.is_some_and(|seen| worse(pose_error(&seen, target), error)) {
-            self.move_straight(arm, &at, 0.2)?;
-            self.settle(0.2)?;
-        }
-        Ok(error)
     }
 }

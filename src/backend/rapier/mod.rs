@@ -18,6 +18,7 @@ mod goals;
 mod grasps;
 mod monitor;
 mod partners;
+mod place;
 mod push;
 mod regrasp;
 mod release;

@@ -145,7 +145,7 @@ impl RapierBackend<'_> {
                     turned.to_degrees()
                 );
             }
-            if off > super::drive::JAMMED.0 || turned > super::drive::JAMMED.1 {
+            if off > super::place::JAMMED.0 || turned > super::place::JAMMED.1 {
                 // Falling, not shifting (a panel on an upright plate before its screws):
                 // no small correction holds it; the release goes on and reports it.
                 return Ok(());
