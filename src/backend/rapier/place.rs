@@ -120,20 +120,13 @@ impl RapierBackend<'_> {
 mod tests {
     use nalgebra::{Translation3, UnitQuaternion, Vector3};
 
-    use super::super::test_support::with_backend_mut;
+    use super::super::test_support::{build_cell, with_backend_mut};
     use super::*;
-    use crate::backend::Scene;
 
     /// The switch's cell built, with the left arm holding the baton where the grasp carried it.
     fn holding_the_baton(then: impl FnOnce(&mut RapierBackend<'_>, usize)) {
         with_backend_mut("fixtures/thesis/switch.json", |b, part| {
-            let scene = Scene {
-                arms: b.arms.iter().map(|a| a.name.clone()).collect(),
-                parts: Vec::new(),
-                placed: Default::default(),
-                attached: Default::default(),
-            };
-            b.build(&scene).unwrap();
+            build_cell(b);
             let baton = part("Baton:1");
             b.grasp(0, baton).unwrap();
             then(b, baton);

@@ -31,3 +31,14 @@ pub fn with_backend_mut<T>(
     let part = |n: &str| (asm.parts.iter().position(|p| p.name == n)).unwrap();
     then(&mut b, &part)
 }
+
+/// Builds `b`'s cell: the kitting scene with both arms, nothing placed yet.
+pub fn build_cell(b: &mut RapierBackend<'_>) {
+    let scene = crate::backend::Scene {
+        arms: b.arms.iter().map(|a| a.name.clone()).collect(),
+        parts: Vec::new(),
+        placed: Default::default(),
+        attached: Default::default(),
+    };
+    b.build(&scene).unwrap();
+}

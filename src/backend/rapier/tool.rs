@@ -253,19 +253,12 @@ impl RapierBackend<'_> {
 mod tests {
     use nalgebra::Vector3;
 
-    use super::super::test_support::{with_backend, with_backend_mut};
-    use crate::backend::Scene;
+    use super::super::test_support::{build_cell, with_backend, with_backend_mut};
 
     #[test]
     fn each_arm_takes_its_screw_tool_from_its_holder_and_puts_it_back() {
         with_backend_mut("fixtures/thesis/switch.json", |b, _| {
-            let scene = Scene {
-                arms: b.arms.iter().map(|a| a.name.clone()).collect(),
-                parts: Vec::new(),
-                placed: Default::default(),
-                attached: Default::default(),
-            };
-            b.build(&scene).unwrap();
+            build_cell(b);
             let tcp = b.options.gripper.tcp;
             for arm in 0..b.arms.len() {
                 let parked = b.world.as_ref().unwrap().tool_parked_pose(arm).unwrap();
