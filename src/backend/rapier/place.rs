@@ -118,7 +118,7 @@ impl RapierBackend<'_> {
 
 #[cfg(test)]
 mod tests {
-    use nalgebra::{Translation3, UnitQuaternion, Vector3};
+    use nalgebra::{Translation3, Unit, UnitQuaternion, Vector3};
 
     use super::super::test_support::{build_cell, with_backend_mut};
     use super::*;
@@ -139,7 +139,7 @@ mod tests {
             let seen = b.world.as_ref().unwrap().pose(baton).unwrap();
             // 3 mm aside and 2° about a tilted axis: the motors alone do not get it there.
             let turn = UnitQuaternion::from_axis_angle(
-                &nalgebra::Unit::new_normalize(Vector3::new(1.0, 1.0, 0.0)),
+                &Unit::new_normalize(Vector3::new(1.0, 1.0, 0.0)),
                 2f64.to_radians(),
             );
             let target = Translation3::new(0.002, -0.002, 0.001) * seen * turn;

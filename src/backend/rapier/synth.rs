@@ -271,10 +271,10 @@ pub(super) fn pads_hold(
 
 /// Grasps synthesised along the axis of a cylinder (axis along Z of `centre`, in the part
 /// frame): the gripper coming at either end face, the pads closing across the diameter (in
-/// `rolls` directions 15° apart), the
-/// tool centre point `depth` below the face (the far end's 3 mm left clear: the pads must not
-/// reach the table under a standing part) and also only [`END_SHALLOW`] below it (what a
-/// screw going into a plate leaves out to hold), deepest first; none deeper than `height` less
+/// `rolls` directions 15° apart), the tool centre point `depth` below the face (the far end's
+/// 3 mm left clear: the pads must not reach the table under a standing part) and also only
+/// [`END_SHALLOW`] below it (what a screw going into a plate leaves out to hold), deepest
+/// first; none deeper than `height` less
 /// `clear` (a disc lying flat keeps its lower 3 mm clear of the pads too: they would reach
 /// through a washer into the table).
 pub(super) fn end_grasps(
